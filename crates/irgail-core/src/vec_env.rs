@@ -1,0 +1,181 @@
+//! N environments stepped in parallel on a dedicated thread pool.
+//!
+//! # Auto-reset semantics (Stable-Baselines3 style)
+//! When an environment's episode ends in [`ThreadedVecEnv::step`] (terminated or truncated), it is
+//! reset at once with `reset(None)` (its own random stream continues). The returned [`VecStep`]
+//! then holds, for that env, the reward and flags of the step that ended the episode, the **first
+//! observation of the next episode** in `obs`, and the last observation of the finished episode in
+//! `final_obs` (for bootstrapping a truncated episode). Environment `i` is seeded with `seed + i`
+//! by [`ThreadedVecEnv::reset`].
+use crate::{Env, EnvError, StepInfo};
+use rayon::prelude::*;
+
+/// The result of one vectorised step; per-env vectors are indexed by env, `obs` is flat
+/// `[num_envs * obs_dim]`, row-major.
+#[derive(Debug, Clone, Default)]
+pub struct VecStep {
+    /// Observations after the step (after auto-reset where an episode ended).
+    pub obs: Vec<f64>,
+    /// Rewards of the step.
+    pub rewards: Vec<f64>,
+    /// Terminated flags of the step.
+    pub terminated: Vec<bool>,
+    /// Truncated flags of the step.
+    pub truncated: Vec<bool>,
+    /// For envs whose episode ended: the last observation of that episode.
+    pub final_obs: Vec<Option<Vec<f64>>>,
+    /// Per-env step info (reward terms, instability flag).
+    pub infos: Vec<StepInfo>,
+}
+
+/// Environments of one family (any mix of configurations with equal dimensions), stepped on
+/// `threads` worker threads. With one thread, steps run on the caller's thread.
+pub struct ThreadedVecEnv<E: Env> {
+    envs: Vec<E>,
+    pool: Option<rayon::ThreadPool>,
+    obs_dim: usize,
+    act_dim: usize,
+}
+
+struct EnvOut {
+    obs: Vec<f64>,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+    final_obs: Option<Vec<f64>>,
+    info: StepInfo,
+}
+
+fn step_one<E: Env>(env: &mut E, action: &[f64]) -> Result<EnvOut, EnvError> {
+    let s = env.step(action)?;
+    let (obs, final_obs) = if s.done() {
+        (env.reset(None), Some(s.obs))
+    } else {
+        (s.obs, None)
+    };
+    Ok(EnvOut {
+        obs,
+        reward: s.reward,
+        terminated: s.terminated,
+        truncated: s.truncated,
+        final_obs,
+        info: s.info,
+    })
+}
+
+impl<E: Env> ThreadedVecEnv<E> {
+    /// Wraps `envs` (at least one); all must share observation and action dimensions.
+    pub fn new(envs: Vec<E>, threads: usize) -> Result<Self, EnvError> {
+        let first = envs
+            .first()
+            .ok_or_else(|| EnvError::Backend("a vectorised env needs at least one env".into()))?;
+        let (obs_dim, act_dim) = (first.obs_dim(), first.act_dim());
+        for (index, e) in envs.iter().enumerate() {
+            if (e.obs_dim(), e.act_dim()) != (obs_dim, act_dim) {
+                return Err(EnvError::MixedDims {
+                    index,
+                    expected: (obs_dim, act_dim),
+                    got: (e.obs_dim(), e.act_dim()),
+                });
+            }
+        }
+        let threads = threads.clamp(1, envs.len());
+        let pool = if threads > 1 {
+            let p = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .thread_name(|i| format!("irgail-env-{i}"))
+                .build()
+                .map_err(|e| EnvError::Backend(format!("cannot start env thread pool: {e}")))?;
+            Some(p)
+        } else {
+            None
+        };
+        Ok(Self {
+            envs,
+            pool,
+            obs_dim,
+            act_dim,
+        })
+    }
+
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+    /// Observation dimension of each env.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    /// Action dimension of each env.
+    pub fn act_dim(&self) -> usize {
+        self.act_dim
+    }
+    /// The wrapped environments.
+    pub fn envs(&self) -> &[E] {
+        &self.envs
+    }
+    /// Mutable access to the wrapped environments.
+    pub fn envs_mut(&mut self) -> &mut [E] {
+        &mut self.envs
+    }
+
+    /// Resets every env, env `i` with seed `seed + i`; returns the flat first observations.
+    pub fn reset(&mut self, seed: u64) -> Vec<f64> {
+        self.envs
+            .iter_mut()
+            .enumerate()
+            .flat_map(|(i, e)| e.reset(Some(seed.wrapping_add(i as u64))))
+            .collect()
+    }
+
+    /// Steps every env with its row of `actions` (flat `[num_envs * act_dim]`), auto-resetting
+    /// finished episodes (see the module docs).
+    pub fn step(&mut self, actions: &[f64]) -> Result<VecStep, EnvError> {
+        let (n, dim) = (self.envs.len(), self.act_dim);
+        if actions.len() != n * dim {
+            return Err(EnvError::VecActionDim {
+                num_envs: n,
+                dim,
+                got: actions.len(),
+            });
+        }
+        let outs: Vec<Result<EnvOut, EnvError>> = match &self.pool {
+            None => self
+                .envs
+                .iter_mut()
+                .zip(actions.chunks(dim))
+                .map(|(e, a)| step_one(e, a))
+                .collect(),
+            Some(pool) => {
+                // One contiguous chunk of envs per worker keeps scheduling overhead to one task each.
+                let per = n.div_ceil(pool.current_num_threads());
+                let envs = &mut self.envs;
+                pool.install(|| {
+                    envs.par_chunks_mut(per)
+                        .zip(actions.par_chunks(per * dim))
+                        .flat_map_iter(|(es, acts)| {
+                            es.iter_mut()
+                                .zip(acts.chunks(dim))
+                                .map(|(e, a)| step_one(e, a))
+                                .collect::<Vec<_>>()
+                        })
+                        .collect()
+                })
+            }
+        };
+        let mut out = VecStep {
+            obs: Vec::with_capacity(n * self.obs_dim),
+            ..Default::default()
+        };
+        for o in outs {
+            let o = o?;
+            out.obs.extend_from_slice(&o.obs);
+            out.rewards.push(o.reward);
+            out.terminated.push(o.terminated);
+            out.truncated.push(o.truncated);
+            out.final_obs.push(o.final_obs);
+            out.infos.push(o.info);
+        }
+        Ok(out)
+    }
+}
