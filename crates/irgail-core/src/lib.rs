@@ -8,7 +8,9 @@
 
 pub mod env;
 pub mod error;
+pub mod fork_join;
 pub mod space;
+pub mod toy;
 pub mod vec_env;
 
 pub use env::{Env, RewardTerm, Step, StepInfo, TIME_LIMIT};

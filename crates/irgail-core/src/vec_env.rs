@@ -7,8 +7,9 @@
 //! observation of the next episode** in `obs`, and the last observation of the finished episode in
 //! `final_obs` (for bootstrapping a truncated episode). Environment `i` is seeded with `seed + i`
 //! by [`ThreadedVecEnv::reset`].
+use crate::fork_join::ForkJoin;
 use crate::{Env, EnvError, StepInfo};
-use rayon::prelude::*;
+use std::sync::Mutex;
 
 /// The result of one vectorised step; per-env vectors are indexed by env, `obs` is flat
 /// `[num_envs * obs_dim]`, row-major.
@@ -29,13 +30,17 @@ pub struct VecStep {
 }
 
 /// Environments of one family (any mix of configurations with equal dimensions), stepped on
-/// `threads` worker threads. With one thread, steps run on the caller's thread.
+/// `threads` threads (the caller and `threads − 1` workers of a [`ForkJoin`] pool). With one
+/// thread, steps run on the caller's thread.
 pub struct ThreadedVecEnv<E: Env> {
     envs: Vec<E>,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<ForkJoin>,
     obs_dim: usize,
     act_dim: usize,
 }
+
+/// A thread's share of one vectorised step: its envs, their actions, their results.
+type Chunk<'a, E> = (&'a mut [E], &'a [f64], Vec<Result<EnvOut, EnvError>>);
 
 struct EnvOut {
     obs: Vec<f64>,
@@ -81,11 +86,8 @@ impl<E: Env> ThreadedVecEnv<E> {
         }
         let threads = threads.clamp(1, envs.len());
         let pool = if threads > 1 {
-            let p = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .thread_name(|i| format!("irgail-env-{i}"))
-                .build()
-                .map_err(|e| EnvError::Backend(format!("cannot start env thread pool: {e}")))?;
+            let p = ForkJoin::new(threads)
+                .map_err(|e| EnvError::Backend(format!("cannot start env threads: {e}")))?;
             Some(p)
         } else {
             None
@@ -147,20 +149,29 @@ impl<E: Env> ThreadedVecEnv<E> {
                 .map(|(e, a)| step_one(e, a))
                 .collect(),
             Some(pool) => {
-                // One contiguous chunk of envs per worker keeps scheduling overhead to one task each.
-                let per = n.div_ceil(pool.current_num_threads());
-                let envs = &mut self.envs;
-                pool.install(|| {
-                    envs.par_chunks_mut(per)
-                        .zip(actions.par_chunks(per * dim))
-                        .flat_map_iter(|(es, acts)| {
-                            es.iter_mut()
-                                .zip(acts.chunks(dim))
-                                .map(|(e, a)| step_one(e, a))
-                                .collect::<Vec<_>>()
-                        })
-                        .collect()
-                })
+                // One contiguous chunk of envs per thread, the calling thread included.
+                let per = n.div_ceil(pool.threads());
+                let chunks: Vec<Mutex<Chunk<'_, E>>> = self
+                    .envs
+                    .chunks_mut(per)
+                    .zip(actions.chunks(per * dim))
+                    .map(|(es, acts)| Mutex::new((es, acts, Vec::new())))
+                    .collect();
+                pool.run(&|t| {
+                    if let Some(chunk) = chunks.get(t) {
+                        let mut guard = chunk.lock().expect("each chunk is locked by one thread");
+                        let (es, acts, out) = &mut *guard;
+                        *out = es
+                            .iter_mut()
+                            .zip(acts.chunks(dim))
+                            .map(|(e, a)| step_one(e, a))
+                            .collect();
+                    }
+                });
+                chunks
+                    .into_iter()
+                    .flat_map(|c| c.into_inner().expect("chunk lock").2)
+                    .collect()
             }
         };
         let mut out = VecStep {
@@ -177,5 +188,61 @@ impl<E: Env> ThreadedVecEnv<E> {
             out.infos.push(o.info);
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::toy::PointMass;
+
+    #[test]
+    fn finished_episodes_reset_and_report_their_final_observation() {
+        let envs: Vec<PointMass> = (0..3).map(|i| PointMass::new(2 + i)).collect();
+        let mut v = ThreadedVecEnv::new(envs, 2).unwrap();
+        let obs0 = v.reset(10);
+        assert_eq!(obs0.len(), 6);
+        let s1 = v.step(&[0.5, 0.5, 0.5]).unwrap();
+        assert!(s1.final_obs.iter().all(Option::is_none));
+        let s2 = v.step(&[0.5, 0.5, 0.5]).unwrap();
+        // Env 0 (limit 2) was truncated and reset: obs is a fresh start (v = 0), final_obs the end.
+        assert_eq!(s2.truncated, vec![true, false, false]);
+        let fin = s2.final_obs[0].as_ref().unwrap();
+        assert!(
+            fin[1] > 0.0 && s2.obs[1] == 0.0,
+            "final {fin:?}, new {:?}",
+            &s2.obs[..2]
+        );
+        assert_eq!(v.envs()[0].elapsed(), 0);
+        assert_eq!(v.envs()[1].elapsed(), 2);
+    }
+
+    #[test]
+    fn threads_do_not_change_results() {
+        let run = |threads| {
+            let mut v =
+                ThreadedVecEnv::new((0..5).map(|_| PointMass::new(7)).collect(), threads).unwrap();
+            let mut obs = v.reset(1);
+            for t in 0..20 {
+                let acts: Vec<f64> = (0..5).map(|i| ((t * 5 + i) as f64 * 0.37).sin()).collect();
+                obs = v.step(&acts).unwrap().obs;
+            }
+            obs
+        };
+        assert_eq!(run(1), run(2));
+    }
+
+    #[test]
+    fn wrong_action_buffer_is_an_error() {
+        let mut v = ThreadedVecEnv::new(vec![PointMass::new(5), PointMass::new(5)], 1).unwrap();
+        v.reset(0);
+        assert_eq!(
+            v.step(&[0.0]).unwrap_err(),
+            EnvError::VecActionDim {
+                num_envs: 2,
+                dim: 1,
+                got: 1
+            }
+        );
     }
 }

@@ -81,7 +81,7 @@ fn check_model(family: Family, reference: &Value) {
             "ngeom" => m.ngeom,
             _ => m.njnt,
         };
-        assert_eq!(ours as i64, r[key].as_i64().unwrap(), "{family}: {key}");
+        assert_eq!(ours, r[key].as_i64().unwrap(), "{family}: {key}");
     }
     let (nb, ng, nj, nv, nu, nq) = (m.nbody, m.ngeom, m.njnt, m.nv, m.nu, m.nq);
     let fields: Vec<(&str, Vec<f64>)> = vec![

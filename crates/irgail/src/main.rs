@@ -1,1 +1,110 @@
-fn main() {}
+//! `irgail`: cross-domain robot imitation with invariant representations.
+//!
+//! Run without arguments for the built-in default job; `irgail --help` lists the commands.
+mod bench_env;
+mod demo;
+mod replay;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use irgail_robots::{Family, ObsMode, RobotConfig};
+
+#[derive(Parser)]
+#[command(
+    name = "irgail",
+    version,
+    about = "Cross-domain robot imitation with invariant representations (IR-GAIL)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+/// A robot instance on the command line.
+#[derive(clap::Args, Clone)]
+struct RobotArgs {
+    /// Robot family: inverted_pendulum, inverted_double_pendulum, hopper, walker2d, swimmer, half_cheetah.
+    #[arg(long)]
+    robot: Family,
+    /// Configuration as name=value factors relative to Gymnasium's robot, e.g. thigh_length=1.5.
+    #[arg(long, default_value = "")]
+    config: String,
+    /// Observation mode: angle (Gymnasium v5) or keypoint.
+    #[arg(long, default_value = "angle")]
+    obs: ObsMode,
+}
+
+impl RobotArgs {
+    fn robot_config(&self) -> Result<RobotConfig> {
+        Ok(RobotConfig::parse(self.robot, &self.config)?)
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Every robot family at a few configurations under a random policy: a table of returns.
+    Demo(demo::DemoArgs),
+    /// List the robot families, their configuration spaces and observation sizes.
+    Robots,
+    /// Print the MJCF generated for a robot instance.
+    Mjcf(RobotArgs),
+    /// Set a state exactly, apply actions, print one JSON object per step.
+    Replay(replay::ReplayArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Env step against raw mj_step, and the vectorised env on 2 threads against 1.
+    Env(bench_env::BenchEnvArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli
+        .command
+        .unwrap_or(Command::Demo(demo::DemoArgs::default()))
+    {
+        Command::Demo(a) => demo::run(&a),
+        Command::Robots => list_robots(),
+        Command::Mjcf(a) => print_mjcf(&a),
+        Command::Replay(a) => replay::run(&a),
+        Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn print_mjcf(args: &RobotArgs) -> Result<()> {
+    println!(
+        "{}",
+        irgail_robots::mjcf::generate(&args.robot_config()?)?.xml
+    );
+    Ok(())
+}
+
+fn list_robots() -> Result<()> {
+    use irgail_core::Env;
+    for family in Family::ALL {
+        let env = irgail_robots::RobotEnv::new(&RobotConfig::default_for(family), ObsMode::Angle)?;
+        let kp = irgail_robots::keypoints::obs_dim(family);
+        println!(
+            "{family} ({}): obs angle {} / keypoint {kp}, action {}",
+            family.gym_id(),
+            env.obs_dim(),
+            env.act_dim()
+        );
+        for p in family.params() {
+            println!("  {:<16} [{}, {}]  {}", p.name, p.low, p.high, p.doc);
+        }
+        println!(
+            "  keypoints: {}",
+            irgail_robots::keypoints::names(family).join(", ")
+        );
+    }
+    Ok(())
+}

@@ -10,8 +10,8 @@ use super::{num, Derived, Mjcf};
 /// Literal values of Gymnasium's local-coordinate export, used unchanged at scale 1.
 const TORSO_HALF: f64 = 0.19999999999999996;
 const THIGH_HALF: f64 = 0.22500000000000003;
-const THIGH_GEOM_Z: f64 = -0.22500000000000009;
-const LEG_BODY_Z: f64 = -0.70000000000000007;
+const THIGH_GEOM_Z: f64 = -0.2250000000000001;
+const LEG_BODY_Z: f64 = -0.7000000000000001;
 const LEG_HALF: f64 = 0.25;
 const FOOT_BODY_Z: f64 = -0.35;
 

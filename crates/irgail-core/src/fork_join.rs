@@ -1,0 +1,164 @@
+//! A tiny fork-join pool whose workers spin briefly before sleeping.
+//!
+//! Stepping a few MuJoCo envs takes tens to hundreds of microseconds, about as long as waking a
+//! sleeping thread takes on a virtual machine, so a pool that parks its workers between steps
+//! (as rayon's does) loses most of the parallel gain: measured here, 2 hoppers on 2 threads ran
+//! at 0.9× the speed of 1 thread with rayon. Here workers spin for up to [`SPIN`] after each job
+//! before parking, and the calling thread takes a share of the work itself.
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::SeqCst};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long an idle worker spins before it parks.
+pub const SPIN: Duration = Duration::from_micros(500);
+
+type Job = *const (dyn Fn(usize) + Sync);
+
+struct Shared {
+    generation: AtomicU64,
+    finished: AtomicUsize,
+    shutdown: AtomicBool,
+    sleeping: Vec<AtomicBool>,
+    /// The current job; valid while a generation is running (see [`ForkJoin::run`]).
+    job: Mutex<Option<SendJob>>,
+}
+
+#[derive(Clone, Copy)]
+struct SendJob(Job);
+// SAFETY: the pointee is `Sync` and outlives every use (run() waits for all workers).
+unsafe impl Send for SendJob {}
+
+/// `threads` threads in all: the caller plus `threads − 1` workers.
+pub struct ForkJoin {
+    shared: Arc<Shared>,
+    workers: Vec<JoinHandle<()>>,
+}
+
+impl ForkJoin {
+    /// A pool for `threads` threads (at least 1); the caller counts as one.
+    pub fn new(threads: usize) -> std::io::Result<Self> {
+        let n = threads.max(1) - 1;
+        let shared = Arc::new(Shared {
+            generation: AtomicU64::new(0),
+            finished: AtomicUsize::new(0),
+            shutdown: AtomicBool::new(false),
+            sleeping: (0..n).map(|_| AtomicBool::new(false)).collect(),
+            job: Mutex::new(None),
+        });
+        let workers = (0..n)
+            .map(|i| {
+                let s = Arc::clone(&shared);
+                std::thread::Builder::new()
+                    .name(format!("irgail-worker-{}", i + 1))
+                    .spawn(move || worker(&s, i))
+            })
+            .collect::<std::io::Result<Vec<_>>>()?;
+        Ok(Self { shared, workers })
+    }
+
+    /// Number of threads, the caller included.
+    pub fn threads(&self) -> usize {
+        self.workers.len() + 1
+    }
+
+    /// Runs `f(0)` on the calling thread and `f(1)`, …, `f(threads − 1)` on the workers, and
+    /// returns when all have finished.
+    pub fn run(&self, f: &(dyn Fn(usize) + Sync)) {
+        if self.workers.is_empty() {
+            return f(0);
+        }
+        let s = &self.shared;
+        // SAFETY: only the lifetime is erased; the job is cleared before this function returns
+        // and no worker touches it after counting itself finished.
+        let job: Job = unsafe {
+            std::mem::transmute::<&(dyn Fn(usize) + Sync), &'static (dyn Fn(usize) + Sync)>(f)
+        };
+        *s.job.lock().expect("job lock") = Some(SendJob(job));
+        s.finished.store(0, SeqCst);
+        s.generation.fetch_add(1, SeqCst);
+        for (i, sleeping) in s.sleeping.iter().enumerate() {
+            if sleeping.load(SeqCst) {
+                self.workers[i].thread().unpark();
+            }
+        }
+        f(0);
+        let start = Instant::now();
+        while s.finished.load(SeqCst) < self.workers.len() {
+            if start.elapsed() < SPIN {
+                std::hint::spin_loop();
+            } else {
+                std::thread::yield_now();
+            }
+        }
+        *s.job.lock().expect("job lock") = None;
+    }
+}
+
+fn worker(s: &Shared, index: usize) {
+    let mut seen = 0u64;
+    loop {
+        // Wait for a new generation: spin first, then park.
+        let start = Instant::now();
+        loop {
+            if s.shutdown.load(SeqCst) {
+                return;
+            }
+            let g = s.generation.load(SeqCst);
+            if g != seen {
+                seen = g;
+                break;
+            }
+            if start.elapsed() < SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            s.sleeping[index].store(true, SeqCst);
+            if s.generation.load(SeqCst) == seen && !s.shutdown.load(SeqCst) {
+                std::thread::park();
+            }
+            s.sleeping[index].store(false, SeqCst);
+        }
+        let job = s
+            .job
+            .lock()
+            .expect("job lock")
+            .expect("a job is set while a generation runs");
+        // SAFETY: see `run`: the job outlives this call.
+        unsafe { (*job.0)(index + 1) };
+        s.finished.fetch_add(1, SeqCst);
+    }
+}
+
+impl Drop for ForkJoin {
+    fn drop(&mut self) {
+        self.shared.shutdown.store(true, SeqCst);
+        for w in &self.workers {
+            w.thread().unpark();
+        }
+        for w in self.workers.drain(..) {
+            let _ = w.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_index_runs_once_per_call() {
+        let pool = ForkJoin::new(3).unwrap();
+        let hits: Vec<AtomicUsize> = (0..3).map(|_| AtomicUsize::new(0)).collect();
+        for round in 0..200 {
+            if round % 50 == 0 {
+                // Let the workers fall asleep sometimes, to exercise the wake-up path.
+                std::thread::sleep(SPIN * 3);
+            }
+            pool.run(&|i| {
+                hits[i].fetch_add(1, SeqCst);
+            });
+        }
+        assert!(hits.iter().all(|h| h.load(SeqCst) == 200));
+    }
+}

@@ -1,0 +1,82 @@
+//! A tiny pure-Rust environment for fast tests of learners and wrappers (no physics engine).
+use crate::error::check_action;
+use crate::{BoxSpace, Env, EnvError, RewardTerm, Step, StepInfo};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// A 1-D point mass to be brought to and kept at the origin.
+///
+/// State (x, v), observation `[x, v]`, action a force in [−1, 1]; each step v += a·dt,
+/// x += v·dt with dt = 0.1. Reward 1 − x² − 0.1·v² per step; the episode terminates when |x| > 2
+/// and is truncated after `max_steps`. Reset draws x ~ U(−1, 1), v = 0.
+pub struct PointMass {
+    x: f64,
+    v: f64,
+    t: usize,
+    max_steps: usize,
+    rng: Pcg64,
+    obs_space: BoxSpace,
+    act_space: BoxSpace,
+}
+
+impl PointMass {
+    /// Time step of the dynamics.
+    pub const DT: f64 = 0.1;
+
+    /// A point mass whose episodes last at most `max_steps`.
+    pub fn new(max_steps: usize) -> Self {
+        Self {
+            x: 0.0,
+            v: 0.0,
+            t: 0,
+            max_steps,
+            rng: Pcg64::seed_from_u64(0),
+            obs_space: BoxSpace::unbounded(2),
+            act_space: BoxSpace::new(vec![-1.0], vec![1.0]),
+        }
+    }
+
+    /// Steps taken in the current episode.
+    pub fn elapsed(&self) -> usize {
+        self.t
+    }
+}
+
+impl Env for PointMass {
+    fn observation_space(&self) -> &BoxSpace {
+        &self.obs_space
+    }
+    fn action_space(&self) -> &BoxSpace {
+        &self.act_space
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        if let Some(s) = seed {
+            self.rng = Pcg64::seed_from_u64(s);
+        }
+        self.x = self.rng.random_range(-1.0..1.0);
+        self.v = 0.0;
+        self.t = 0;
+        vec![self.x, self.v]
+    }
+    fn step(&mut self, action: &[f64]) -> Result<Step, EnvError> {
+        check_action(action, 1)?;
+        let a = action[0].clamp(-1.0, 1.0);
+        self.v += a * Self::DT;
+        self.x += self.v * Self::DT;
+        self.t += 1;
+        let reward = 1.0 - self.x * self.x - 0.1 * self.v * self.v;
+        Ok(Step {
+            obs: vec![self.x, self.v],
+            reward,
+            terminated: self.x.abs() > 2.0,
+            truncated: self.t >= self.max_steps,
+            info: StepInfo {
+                terms: vec![RewardTerm {
+                    name: "reward",
+                    value: reward,
+                }],
+                unstable: false,
+            },
+        })
+    }
+}

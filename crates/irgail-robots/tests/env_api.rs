@@ -1,0 +1,158 @@
+//! Gymnasium semantics of the environment API: reset noise, seeding, time limit, bad input and
+//! instability handling.
+use irgail_core::{Env, EnvError, TIME_LIMIT};
+use irgail_robots::{Family, ObsMode, RobotConfig, RobotEnv, RobotError, RobotState};
+
+fn env(family: Family) -> RobotEnv {
+    RobotEnv::new(&RobotConfig::default_for(family), ObsMode::Angle).unwrap()
+}
+
+fn mean_std(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    (
+        m,
+        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt(),
+    )
+}
+
+/// (qpos noise scale, qvel noise is normal) per family, from Gymnasium v5's `reset_model`.
+fn noise(family: Family) -> (f64, bool) {
+    match family {
+        Family::InvertedPendulum => (0.01, false),
+        Family::InvertedDoublePendulum => (0.1, true),
+        Family::Hopper | Family::Walker2d => (5e-3, false),
+        Family::Swimmer => (0.1, false),
+        Family::HalfCheetah => (0.1, true),
+    }
+}
+
+#[test]
+fn reset_noise_has_gymnasium_v5_distributions() {
+    for family in Family::ALL {
+        let mut e = env(family);
+        let init = e.init_state();
+        let (scale, normal) = noise(family);
+        let (mut dq, mut dv) = (Vec::new(), Vec::new());
+        e.reset(Some(11));
+        for _ in 0..4000 {
+            e.reset(None);
+            let s = e.state();
+            dq.extend(s.qpos.iter().zip(&init.qpos).map(|(a, b)| a - b));
+            dv.extend(s.qvel.iter().cloned());
+        }
+        // Uniform(±s): bounded, mean 0, std s/√3. Normal: std s, and some draws beyond s.
+        assert!(
+            dq.iter().all(|d| d.abs() <= scale),
+            "{family}: qpos noise exceeds ±{scale}"
+        );
+        let (m, sd) = mean_std(&dq);
+        assert!(
+            m.abs() < 0.05 * scale && (sd / (scale / 3f64.sqrt()) - 1.0).abs() < 0.03,
+            "{family}: qpos {m} {sd}"
+        );
+        let (m, sd) = mean_std(&dv);
+        let want = if normal { scale } else { scale / 3f64.sqrt() };
+        assert!(
+            m.abs() < 0.05 * scale && (sd / want - 1.0).abs() < 0.03,
+            "{family}: qvel mean {m} std {sd}, want {want}"
+        );
+        assert_eq!(
+            dv.iter().any(|v| v.abs() > scale),
+            normal,
+            "{family}: qvel noise bounded iff uniform"
+        );
+    }
+}
+
+#[test]
+fn seeds_make_resets_reproducible() {
+    let (mut a, mut b) = (env(Family::Hopper), env(Family::Hopper));
+    assert_eq!(a.reset(Some(3)), b.reset(Some(3)));
+    assert_eq!(
+        a.reset(None),
+        b.reset(None),
+        "unseeded resets continue the same stream"
+    );
+    assert_ne!(a.reset(Some(3)), a.reset(Some(4)));
+}
+
+#[test]
+fn episodes_are_truncated_at_the_time_limit() {
+    let mut e = env(Family::Swimmer);
+    e.reset(Some(0));
+    for t in 1..=TIME_LIMIT {
+        let s = e.step(&[0.0, 0.0]).unwrap();
+        assert_eq!(s.truncated, t == TIME_LIMIT, "step {t}");
+        assert!(!s.terminated);
+    }
+    e.reset(None);
+    assert!(
+        !e.step(&[0.0, 0.0]).unwrap().truncated,
+        "reset restarts the clock"
+    );
+}
+
+#[test]
+fn bad_actions_and_states_are_typed_errors() {
+    let mut e = env(Family::Walker2d);
+    e.reset(Some(0));
+    assert_eq!(
+        e.step(&[0.0; 5]).unwrap_err(),
+        EnvError::ActionDim {
+            expected: 6,
+            got: 5
+        }
+    );
+    let err = e.step(&[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]).unwrap_err();
+    assert!(
+        matches!(err, EnvError::NonFiniteAction { index: 2, .. }),
+        "{err}"
+    );
+    let err = e
+        .step(&[0.0, f64::NEG_INFINITY, 0.0, 0.0, 0.0, 0.0])
+        .unwrap_err();
+    assert!(err.to_string().contains("entry 1 is -inf"), "{err}");
+    let bad = RobotState {
+        qpos: vec![0.0; 8],
+        qvel: vec![0.0; 9],
+    };
+    let err = e.set_state(&bad).unwrap_err();
+    assert_eq!(
+        err,
+        RobotError::Env(EnvError::StateDim {
+            field: "qpos",
+            expected: 9,
+            got: 8
+        })
+    );
+    let mut s = e.init_state();
+    s.qvel[3] = f64::NAN;
+    assert!(matches!(
+        e.set_state(&s).unwrap_err(),
+        RobotError::Env(EnvError::NonFiniteState {
+            field: "qvel",
+            index: 3,
+            ..
+        })
+    ));
+    // The env still works after the rejected inputs.
+    assert!(e.step(&[0.0; 6]).is_ok());
+}
+
+#[test]
+fn an_unstable_simulation_ends_the_episode_instead_of_returning_nan() {
+    for family in Family::ALL {
+        let mut e = env(family);
+        let mut s = e.init_state();
+        s.qvel.iter_mut().for_each(|v| *v = 1e30);
+        e.set_state(&s).unwrap();
+        let a = vec![1.0; e.act_dim()];
+        let step = e.step(&a).unwrap();
+        assert!(step.info.unstable && step.truncated, "{family}: {step:?}");
+        assert!(
+            step.obs.iter().all(|x| x.is_finite()) && step.reward.is_finite(),
+            "{family}: {step:?}"
+        );
+    }
+}

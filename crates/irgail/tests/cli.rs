@@ -1,0 +1,181 @@
+//! The command line: valid runs produce what they claim; bad input gives a clear message and a
+//! non-zero exit, never a panic.
+use std::process::{Command, Output};
+
+fn irgail(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_irgail"))
+        .args(args)
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .expect("runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let o = irgail(args);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{args:?} succeeded");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: expected '{needle}' in: {err}"
+    );
+}
+
+#[test]
+fn replay_prints_one_json_object_per_step() {
+    let dir = std::env::temp_dir().join(format!("irgail-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let state = write(
+        &dir,
+        "s.json",
+        r#"{"qpos": [0, 1.25, 0, 0, 0, 0], "qvel": [0, 0, 0, 0, 0, 0]}"#,
+    );
+    let actions = write(&dir, "a.json", "[[0.1, 0.2, 0.3], [0, 0, 0], [-1, 1, 0.5]]");
+    let o = irgail(&[
+        "replay",
+        "--robot",
+        "hopper",
+        "--config",
+        "thigh_length=1.5",
+        "--state",
+        &state,
+        "--actions",
+        &actions,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3);
+    for l in &lines {
+        assert_eq!(l["obs"].as_array().unwrap().len(), 11);
+        assert!(l["reward"].as_f64().unwrap().is_finite());
+        assert_eq!(l["terminated"], false);
+    }
+    // The state was set exactly: the torso starts at its given height 1.25 and the scaled robot's
+    // healthy range (z > 0.7·1.475/1.25) still holds, so it falls without terminating at once.
+    assert!((lines[0]["obs"][0].as_f64().unwrap() - 1.25).abs() < 0.05);
+
+    let k = irgail(&[
+        "replay",
+        "--robot",
+        "hopper",
+        "--obs",
+        "keypoint",
+        "--state",
+        &state,
+        "--actions",
+        &actions,
+    ]);
+    let first: serde_json::Value =
+        serde_json::from_str(String::from_utf8(k.stdout).unwrap().lines().next().unwrap()).unwrap();
+    assert_eq!(first["obs"].as_array().unwrap().len(), 24);
+
+    let short = write(
+        &dir,
+        "short.json",
+        r#"{"qpos": [0, 1.25], "qvel": [0, 0, 0, 0, 0, 0]}"#,
+    );
+    fails_with(
+        &[
+            "replay",
+            "--robot",
+            "hopper",
+            "--state",
+            &short,
+            "--actions",
+            &actions,
+        ],
+        "qpos has 2 entries, this robot has 6",
+    );
+    let bad_len = write(&dir, "bad_len.json", "[[0.1, 0.2]]");
+    fails_with(
+        &[
+            "replay",
+            "--robot",
+            "hopper",
+            "--state",
+            &state,
+            "--actions",
+            &bad_len,
+        ],
+        "action has 2 entries",
+    );
+    let nan = write(&dir, "nan.json", "[[0.1, NaN, 0.0]]");
+    fails_with(
+        &[
+            "replay",
+            "--robot",
+            "hopper",
+            "--state",
+            &state,
+            "--actions",
+            &nan,
+        ],
+        "is not a valid actions",
+    );
+    fails_with(
+        &[
+            "replay",
+            "--robot",
+            "hopper",
+            "--state",
+            "/nonexistent/s.json",
+            "--actions",
+            &actions,
+        ],
+        "cannot read state file",
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_robots_and_configurations_are_named() {
+    fails_with(
+        &["mjcf", "--robot", "ant"],
+        "unknown robot 'ant'; valid robots: inverted_pendulum",
+    );
+    fails_with(
+        &[
+            "mjcf",
+            "--robot",
+            "walker2d",
+            "--config",
+            "thigh_length=2.5",
+        ],
+        "walker2d.thigh_length = 2.5 is outside the configuration space [0.5, 2]",
+    );
+    fails_with(
+        &["mjcf", "--robot", "walker2d", "--config", "torso_length=1"],
+        "has no parameter 'torso_length'; its parameters: thigh_length, shank_length",
+    );
+    fails_with(
+        &["mjcf", "--robot", "swimmer", "--config", "head_length=big"],
+        "cannot parse configuration item 'head_length=big'",
+    );
+    fails_with(
+        &["demo", "--obs", "pixels"],
+        "unknown observation mode 'pixels'",
+    );
+}
+
+#[test]
+fn mjcf_of_a_scaled_robot_compiles_to_what_it_says() {
+    let o = irgail(&["mjcf", "--robot", "swimmer", "--config", "head_length=2"]);
+    assert!(o.status.success());
+    let xml = String::from_utf8(o.stdout).unwrap();
+    // Head of 2 m in front of the root at x1 = 0.5: fromto 2.5 → 0.5.
+    assert!(xml.contains(r#"fromto="2.5 0 0 0.5 0 0""#), "{xml}");
+}
