@@ -20,17 +20,29 @@ pub struct ReplayArgs {
     actions: std::path::PathBuf,
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &std::path::Path, what: &str) -> Result<T> {
+fn read_json<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    what: &str,
+    format: &str,
+) -> Result<T> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read {what} file {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a valid {what} file", path.display()))
+    serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not a valid {what} file (expected {format})",
+            path.display()
+        )
+    })
 }
 
 pub fn run(args: &ReplayArgs) -> Result<()> {
     let config = args.robot.robot_config()?;
-    let state: RobotState = read_json(&args.state, "state ({\"qpos\": [...], \"qvel\": [...]})")?;
-    let actions: Vec<Vec<f64>> = read_json(&args.actions, "actions (a list of action lists)")?;
+    let state: RobotState = read_json(&args.state, "state", r#"{"qpos": [...], "qvel": [...]}"#)?;
+    let actions: Vec<Vec<f64>> = read_json(
+        &args.actions,
+        "actions",
+        "a list of action lists of finite numbers",
+    )?;
     let mut env = RobotEnv::new(&config, args.robot.obs)?;
     // Validate everything before printing anything.
     for (t, a) in actions.iter().enumerate() {

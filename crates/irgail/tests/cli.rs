@@ -124,7 +124,7 @@ fn replay_prints_one_json_object_per_step() {
             "--actions",
             &nan,
         ],
-        "is not a valid actions",
+        "is not a valid actions file",
     );
     fails_with(
         &[
