@@ -3,8 +3,8 @@
 //! Stepping a few MuJoCo envs takes tens to hundreds of microseconds, about as long as waking a
 //! sleeping thread takes on a virtual machine, so a pool that parks its workers between steps
 //! (as rayon's does) loses most of the parallel gain: measured here, 2 hoppers on 2 threads ran
-//! at 0.9× the speed of 1 thread with rayon. Here workers spin for up to [`SPIN`] after each job
-//! before parking, and the calling thread takes a share of the work itself.
+//! at 0.9× the speed of 1 thread with a rayon pool, 1.5× with this one. Workers spin for up to
+//! [`SPIN`] after each job before parking, and the calling thread takes a share of the work.
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::SeqCst};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;

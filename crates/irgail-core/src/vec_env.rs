@@ -9,6 +9,7 @@
 //! by [`ThreadedVecEnv::reset`].
 use crate::fork_join::ForkJoin;
 use crate::{Env, EnvError, StepInfo};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 /// The result of one vectorised step; per-env vectors are indexed by env, `obs` is flat
@@ -39,8 +40,8 @@ pub struct ThreadedVecEnv<E: Env> {
     act_dim: usize,
 }
 
-/// A thread's share of one vectorised step: its envs, their actions, their results.
-type Chunk<'a, E> = (&'a mut [E], &'a [f64], Vec<Result<EnvOut, EnvError>>);
+/// One env's share of a vectorised step: the env, its action, its result.
+type Slot<'a, E> = (&'a mut E, &'a [f64], Option<Result<EnvOut, EnvError>>);
 
 struct EnvOut {
     obs: Vec<f64>,
@@ -149,28 +150,30 @@ impl<E: Env> ThreadedVecEnv<E> {
                 .map(|(e, a)| step_one(e, a))
                 .collect(),
             Some(pool) => {
-                // One contiguous chunk of envs per thread, the calling thread included.
-                let per = n.div_ceil(pool.threads());
-                let chunks: Vec<Mutex<Chunk<'_, E>>> = self
+                // Threads (the caller included) take envs one at a time from a shared counter, so
+                // a slower core or a costlier env (a reset, a contact-rich step) balances itself.
+                let slots: Vec<Mutex<Slot<'_, E>>> = self
                     .envs
-                    .chunks_mut(per)
-                    .zip(actions.chunks(per * dim))
-                    .map(|(es, acts)| Mutex::new((es, acts, Vec::new())))
+                    .iter_mut()
+                    .zip(actions.chunks(dim))
+                    .map(|(e, a)| Mutex::new((e, a, None)))
                     .collect();
-                pool.run(&|t| {
-                    if let Some(chunk) = chunks.get(t) {
-                        let mut guard = chunk.lock().expect("each chunk is locked by one thread");
-                        let (es, acts, out) = &mut *guard;
-                        *out = es
-                            .iter_mut()
-                            .zip(acts.chunks(dim))
-                            .map(|(e, a)| step_one(e, a))
-                            .collect();
-                    }
+                let next = AtomicUsize::new(0);
+                pool.run(&|_| loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(slot) = slots.get(i) else { break };
+                    let mut guard = slot.lock().expect("each env is taken by one thread");
+                    let (env, action, out) = &mut *guard;
+                    *out = Some(step_one(&mut **env, action));
                 });
-                chunks
+                slots
                     .into_iter()
-                    .flat_map(|c| c.into_inner().expect("chunk lock").2)
+                    .map(|s| {
+                        s.into_inner()
+                            .expect("env lock")
+                            .2
+                            .expect("every env was stepped")
+                    })
                     .collect()
             }
         };
