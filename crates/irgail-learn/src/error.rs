@@ -49,7 +49,11 @@ pub enum LearnError {
 impl LearnError {
     /// A configuration error.
     pub fn config(field: &'static str, value: impl ToString, why: impl Into<String>) -> Self {
-        LearnError::Config { field, value: value.to_string(), why: why.into() }
+        LearnError::Config {
+            field,
+            value: value.to_string(),
+            why: why.into(),
+        }
     }
 }
 

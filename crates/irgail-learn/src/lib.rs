@@ -6,6 +6,7 @@
 //! What it does **not** do: simulate robots, read datasets from disk, draw pictures.
 #![warn(missing_docs)]
 
+pub mod adam;
 pub mod checkpoint;
 pub mod error;
 pub mod gae;
@@ -14,7 +15,7 @@ pub mod normalize;
 pub mod policy;
 pub mod ppo;
 
-pub use error::LearnError;
+pub use error::{LearnError, Result};
 
 /// Makes candle's CPU kernels single-threaded unless the user chose otherwise.
 ///

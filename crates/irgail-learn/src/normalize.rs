@@ -17,7 +17,11 @@ pub struct RunningMeanStd {
 impl RunningMeanStd {
     /// Statistics of dimension `dim`, starting at mean 0, variance 1.
     pub fn new(dim: usize) -> Self {
-        Self { mean: vec![0.0; dim], var: vec![1.0; dim], count: 1e-4 }
+        Self {
+            mean: vec![0.0; dim],
+            var: vec![1.0; dim],
+            count: 1e-4,
+        }
     }
 
     /// Adds a batch of rows (`[B, dim]`, row-major).
@@ -63,7 +67,10 @@ pub struct ObsNormalizer {
 impl ObsNormalizer {
     /// A normaliser for observations of dimension `dim`.
     pub fn new(dim: usize, clip: f64) -> Self {
-        Self { rms: RunningMeanStd::new(dim), clip }
+        Self {
+            rms: RunningMeanStd::new(dim),
+            clip,
+        }
     }
 
     /// Normalises a batch of rows into `out` (f32, for the networks).
@@ -95,7 +102,12 @@ pub struct RewardScaler {
 impl RewardScaler {
     /// A scaler for `n` envs.
     pub fn new(n: usize, gamma: f64, clip: f64) -> Self {
-        Self { rms: RunningMeanStd::new(1), returns: vec![0.0; n], gamma, clip }
+        Self {
+            rms: RunningMeanStd::new(1),
+            returns: vec![0.0; n],
+            gamma,
+            clip,
+        }
     }
 
     /// Scales one vectorised step's rewards in place (updating the statistics first).
@@ -131,7 +143,10 @@ mod tests {
             let m = col.iter().sum::<f64>() / 30.0;
             let v = col.iter().map(|x| (x - m).powi(2)).sum::<f64>() / 30.0;
             // The 1e-4 prior sample at mean 0, var 1 shifts the result by O(1e-5).
-            assert!((rms.mean[d] - m).abs() < 1e-4 && (rms.var[d] - v).abs() < 1e-4, "{rms:?} vs {m} {v}");
+            assert!(
+                (rms.mean[d] - m).abs() < 1e-4 && (rms.var[d] - v).abs() < 1e-4,
+                "{rms:?} vs {m} {v}"
+            );
         }
     }
 

@@ -1,0 +1,193 @@
+//! Multi-layer perceptrons with orthogonal initialisation (as CleanRL and SB3 initialise PPO).
+use crate::Result;
+use candle_core::{DType, Device, Tensor, Var};
+use candle_nn::VarMap;
+use rand::Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+/// Hidden-layer activation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Activation {
+    /// tanh (CleanRL's and SB3's PPO default).
+    Tanh,
+    /// max(0, x).
+    Relu,
+    /// exp(x) − 1 below zero, x above.
+    Elu,
+}
+
+impl Activation {
+    fn apply(self, x: &Tensor) -> Result<Tensor> {
+        Ok(match self {
+            Activation::Tanh => x.tanh()?,
+            Activation::Relu => x.relu()?,
+            Activation::Elu => x.elu(1.0)?,
+        })
+    }
+}
+
+/// A `rows × cols` matrix with orthonormal rows (rows ≤ cols) or columns (rows > cols), times
+/// `gain`, from a Gaussian matrix by Gram–Schmidt (the Q of its QR decomposition).
+pub fn orthogonal(rows: usize, cols: usize, gain: f64, rng: &mut impl Rng) -> Vec<f32> {
+    let (n, m) = if rows <= cols {
+        (rows, cols)
+    } else {
+        (cols, rows)
+    };
+    // n vectors of length m, made orthonormal.
+    let mut v: Vec<Vec<f64>> = (0..n)
+        .map(|_| (0..m).map(|_| rng.sample(StandardNormal)).collect())
+        .collect();
+    for i in 0..n {
+        for j in 0..i {
+            let d: f64 = v[i].iter().zip(&v[j]).map(|(a, b)| a * b).sum();
+            let vj = v[j].clone();
+            v[i].iter_mut().zip(&vj).for_each(|(a, b)| *a -= d * b);
+        }
+        let norm = v[i].iter().map(|a| a * a).sum::<f64>().sqrt();
+        v[i].iter_mut().for_each(|a| *a /= norm);
+    }
+    let mut out = vec![0.0f32; rows * cols];
+    for r in 0..rows {
+        for c in 0..cols {
+            let x = if rows <= cols { v[r][c] } else { v[c][r] };
+            out[r * cols + c] = (gain * x) as f32;
+        }
+    }
+    out
+}
+
+/// Registers a new variable `name` in `vars` with the given values.
+pub(crate) fn new_var(
+    vars: &VarMap,
+    name: &str,
+    data: Vec<f32>,
+    shape: &[usize],
+    dev: &Device,
+) -> Result<Tensor> {
+    let var = Var::from_tensor(&Tensor::from_vec(data, shape, dev)?.to_dtype(DType::F32)?)?;
+    let t = var.as_tensor().clone();
+    vars.data()
+        .lock()
+        .expect("var map lock")
+        .insert(name.to_string(), var);
+    Ok(t)
+}
+
+/// A fully connected network: `sizes[0]` inputs, hidden layers with `act`, linear output.
+pub struct Mlp {
+    layers: Vec<(Tensor, Tensor)>,
+    act: Activation,
+}
+
+impl Mlp {
+    /// Layers `prefix.{i}.weight` `[out, in]` and `prefix.{i}.bias` in `vars`; hidden weights are
+    /// orthogonal with gain √2, the last layer's with `out_gain`; biases start at 0.
+    pub fn new(
+        vars: &VarMap,
+        prefix: &str,
+        sizes: &[usize],
+        act: Activation,
+        out_gain: f64,
+        rng: &mut impl Rng,
+        dev: &Device,
+    ) -> Result<Self> {
+        let mut layers = Vec::new();
+        for (i, w) in sizes.windows(2).enumerate() {
+            let (fan_in, fan_out) = (w[0], w[1]);
+            let gain = if i + 2 == sizes.len() {
+                out_gain
+            } else {
+                2f64.sqrt()
+            };
+            let weight = new_var(
+                vars,
+                &format!("{prefix}.{i}.weight"),
+                orthogonal(fan_out, fan_in, gain, rng),
+                &[fan_out, fan_in],
+                dev,
+            )?;
+            let bias = new_var(
+                vars,
+                &format!("{prefix}.{i}.bias"),
+                vec![0.0; fan_out],
+                &[fan_out],
+                dev,
+            )?;
+            layers.push((weight, bias));
+        }
+        Ok(Self { layers, act })
+    }
+
+    /// `[B, in] → [B, out]`.
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let mut h = x.clone();
+        let last = self.layers.len() - 1;
+        for (i, (w, b)) in self.layers.iter().enumerate() {
+            h = h.matmul(&w.t()?)?.broadcast_add(b)?;
+            if i < last {
+                h = self.act.apply(&h)?;
+            }
+        }
+        Ok(h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn orthogonal_rows_or_columns() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(0);
+        for (r, c) in [(4, 7), (7, 4), (5, 5)] {
+            let w = orthogonal(r, c, 2.0, &mut rng);
+            // W Wᵀ = 4 I (rows ≤ cols) or Wᵀ W = 4 I (rows > cols).
+            let (n, m) = if r <= c { (r, c) } else { (c, r) };
+            let at = |i: usize, k: usize| if r <= c { w[i * c + k] } else { w[k * c + i] };
+            for i in 0..n {
+                for j in 0..n {
+                    let d: f32 = (0..m).map(|k| at(i, k) * at(j, k)).sum();
+                    let want = if i == j { 4.0 } else { 0.0 };
+                    assert!((d - want).abs() < 1e-4, "{r}x{c}: ({i},{j}) = {d}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn forward_computes_the_affine_layers() {
+        let vars = VarMap::new();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(0);
+        let mlp = Mlp::new(
+            &vars,
+            "m",
+            &[2, 3, 1],
+            Activation::Relu,
+            1.0,
+            &mut rng,
+            &Device::Cpu,
+        )
+        .unwrap();
+        let x = Tensor::new(&[[1.0f32, -2.0]], &Device::Cpu).unwrap();
+        let y: f32 = mlp
+            .forward(&x)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap()[0];
+        let (w0, w1) = (
+            &mlp.layers[0].0.to_vec2::<f32>().unwrap(),
+            &mlp.layers[1].0.to_vec2::<f32>().unwrap(),
+        );
+        let h: Vec<f32> = (0..3)
+            .map(|j| (w0[j][0] * 1.0 + w0[j][1] * -2.0).max(0.0))
+            .collect();
+        let want: f32 = (0..3).map(|j| w1[0][j] * h[j]).sum();
+        assert!((y - want).abs() < 1e-6);
+    }
+}

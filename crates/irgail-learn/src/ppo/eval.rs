@@ -1,0 +1,81 @@
+//! Evaluation of a policy: episode returns on an environment, with frozen normalisation.
+use crate::normalize::ObsNormalizer;
+use crate::policy::ActorCritic;
+use crate::Result;
+use irgail_core::Env;
+use rand::SeedableRng;
+use serde::Serialize;
+
+/// Returns and lengths of evaluation episodes.
+#[derive(Debug, Clone, Serialize)]
+pub struct EvalResult {
+    /// Return of each episode.
+    pub returns: Vec<f64>,
+    /// Length of each episode.
+    pub lengths: Vec<usize>,
+}
+
+impl EvalResult {
+    /// (mean, population std) of the returns.
+    pub fn return_mean_std(&self) -> (f64, f64) {
+        mean_std(&self.returns)
+    }
+    /// (mean, population std) of the lengths.
+    pub fn length_mean_std(&self) -> (f64, f64) {
+        mean_std(&self.lengths.iter().map(|&l| l as f64).collect::<Vec<_>>())
+    }
+}
+
+fn mean_std(x: &[f64]) -> (f64, f64) {
+    let n = x.len().max(1) as f64;
+    let m = x.iter().sum::<f64>() / n;
+    (
+        m,
+        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt(),
+    )
+}
+
+/// Runs `episodes` episodes of `policy` on `env` (reset seeds `seed`, `seed + 1`, …), actions
+/// clipped to the action space; the mean action when `deterministic`.
+pub fn evaluate<E: Env + ?Sized>(
+    policy: &ActorCritic,
+    obs_norm: Option<&ObsNormalizer>,
+    env: &mut E,
+    episodes: usize,
+    seed: u64,
+    deterministic: bool,
+) -> Result<EvalResult> {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0xe7a1);
+    let space = env.action_space().clone();
+    let mut out = EvalResult {
+        returns: Vec::new(),
+        lengths: Vec::new(),
+    };
+    let mut norm = Vec::new();
+    for e in 0..episodes {
+        let mut obs = env.reset(Some(seed + e as u64));
+        let (mut ret, mut len) = (0.0, 0);
+        loop {
+            match obs_norm {
+                Some(n) => n.normalize_into(&obs, &mut norm),
+                None => {
+                    norm.clear();
+                    norm.extend(obs.iter().map(|&x| x as f32));
+                }
+            }
+            let acted = policy.act(&norm, &mut rng, deterministic)?;
+            let mut a: Vec<f64> = acted.actions.iter().map(|&x| x as f64).collect();
+            space.clip(&mut a);
+            let s = env.step(&a)?;
+            ret += s.reward;
+            len += 1;
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+        out.returns.push(ret);
+        out.lengths.push(len);
+    }
+    Ok(out)
+}

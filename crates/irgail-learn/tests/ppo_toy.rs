@@ -1,0 +1,99 @@
+//! PPO on the pure-Rust point mass: it learns, it is deterministic for a seed, and its
+//! checkpoints round-trip.
+use candle_core::Device;
+use irgail_core::toy::PointMass;
+use irgail_learn::ppo::{evaluate, Ppo, PpoConfig, PpoState};
+use rand::SeedableRng;
+
+fn config() -> PpoConfig {
+    PpoConfig {
+        num_envs: 4,
+        num_steps: 128,
+        num_minibatches: 8,
+        env_threads: 2,
+        ..PpoConfig::default()
+    }
+}
+
+fn learner(seed: u64, steps: u64) -> Ppo<PointMass> {
+    irgail_learn::single_threaded_numerics();
+    let envs = (0..4).map(|_| PointMass::new(50)).collect();
+    Ppo::new(config(), envs, steps, seed, &Device::Cpu).unwrap()
+}
+
+/// A random policy scores ≈ 10 on 50-step episodes (the mass drifts off); holding it at the
+/// origin scores ≈ 45. PPO must get past 35 in 60k steps.
+#[test]
+fn ppo_learns_to_hold_the_point_mass() {
+    let mut ppo = learner(1, 60_000);
+    let mut env = PointMass::new(50);
+    let before = evaluate(
+        &ppo.policy,
+        Some(&ppo.state.obs_norm),
+        &mut env,
+        20,
+        100,
+        true,
+    )
+    .unwrap()
+    .return_mean_std()
+    .0;
+    while !ppo.finished() {
+        ppo.train_iteration().unwrap();
+    }
+    let after = evaluate(
+        &ppo.policy,
+        Some(&ppo.state.obs_norm),
+        &mut env,
+        20,
+        100,
+        true,
+    )
+    .unwrap()
+    .return_mean_std()
+    .0;
+    assert!(
+        after > 35.0,
+        "deterministic return {after} (before training {before})"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let run = |seed| {
+        let mut ppo = learner(seed, 4 * 128 * 3);
+        (0..3)
+            .map(|_| ppo.train_iteration().unwrap().policy_loss)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(7), run(7));
+    assert_ne!(run(7), run(8));
+}
+
+#[test]
+fn save_and_load_give_identical_actions() {
+    let mut ppo = learner(3, 10_000);
+    ppo.train_iteration().unwrap();
+    let dir = std::env::temp_dir().join(format!("irgail-ppo-ckpt-{}", std::process::id()));
+    let state_json = serde_json::to_value(&ppo.state).unwrap();
+    irgail_learn::checkpoint::save(
+        &dir,
+        "policy",
+        &ppo.tensors(),
+        serde_json::json!({ "ppo": state_json }),
+    )
+    .unwrap();
+    let (tensors, meta) = irgail_learn::checkpoint::load(&dir, "policy", &Device::Cpu).unwrap();
+    let state: PpoState = serde_json::from_value(meta["ppo"].clone()).unwrap();
+    let envs = (0..4).map(|_| PointMass::new(50)).collect();
+    let restored = Ppo::restore(state, &tensors, envs, &Device::Cpu).unwrap();
+    let obs = [0.3f32, -0.1, 1.0, 0.5];
+    let mut r1 = rand_pcg::Pcg64::seed_from_u64(5);
+    let mut r2 = rand_pcg::Pcg64::seed_from_u64(5);
+    let a = ppo.policy.act(&obs, &mut r1, false).unwrap();
+    let b = restored.policy.act(&obs, &mut r2, false).unwrap();
+    assert_eq!(a.actions, b.actions);
+    assert_eq!(a.values, b.values);
+    assert_eq!(restored.state.update, 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
