@@ -3,7 +3,12 @@
 //! Run without arguments for the built-in default job; `irgail --help` lists the commands.
 mod bench_env;
 mod demo;
+mod evaluate;
+mod expert;
+mod plot;
+mod progress;
 mod replay;
+mod train_expert;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -50,6 +55,10 @@ enum Command {
     Mjcf(RobotArgs),
     /// Set a state exactly, apply actions, print one JSON object per step.
     Replay(replay::ReplayArgs),
+    /// Train a PPO expert on one robot instance with the true reward (resumable).
+    TrainExpert(train_expert::TrainExpertArgs),
+    /// Mean ± std return of a trained policy, on its robot or another instance of the family.
+    Evaluate(evaluate::EvaluateArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -62,6 +71,7 @@ enum BenchCommand {
 }
 
 fn main() {
+    irgail_learn::single_threaded_numerics();
     let cli = Cli::parse();
     let result = match cli
         .command
@@ -71,6 +81,8 @@ fn main() {
         Command::Robots => list_robots(),
         Command::Mjcf(a) => print_mjcf(&a),
         Command::Replay(a) => replay::run(&a),
+        Command::TrainExpert(a) => train_expert::run(&a),
+        Command::Evaluate(a) => evaluate::run(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
     };
     if let Err(e) = result {

@@ -1,0 +1,47 @@
+//! `irgail evaluate`: mean ± std return of a trained policy, on its own robot or another
+//! instance of the family.
+use anyhow::Result;
+use irgail_core::Env;
+use irgail_robots::{ObsMode, RobotConfig, RobotEnv};
+use std::path::PathBuf;
+
+/// Options of `irgail evaluate`.
+#[derive(clap::Args)]
+pub struct EvaluateArgs {
+    /// A run directory from `irgail train-expert`.
+    #[arg(long)]
+    pub policy: PathBuf,
+    /// Another robot instance of the same family (default: the policy's own robot).
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Episodes.
+    #[arg(long, default_value_t = 10)]
+    pub episodes: usize,
+    /// Use the mean action instead of sampling.
+    #[arg(long)]
+    pub deterministic: bool,
+    /// Seed of the first reset (episode i uses seed + i).
+    #[arg(long, default_value_t = 1000)]
+    pub seed: u64,
+}
+
+pub fn run(args: &EvaluateArgs) -> Result<()> {
+    let expert = crate::expert::load_dir(&args.policy)?;
+    let family = expert.run.robot.family();
+    let config = match &args.config {
+        Some(c) => RobotConfig::parse(family, c)?,
+        None => expert.run.robot.clone(),
+    };
+    let mode: ObsMode = expert.run.obs;
+    let mut env = RobotEnv::new(&config, mode)?;
+    crate::expert::check_fits(&expert, family, env.obs_dim(), env.act_dim())?;
+    let norm = expert.state.cfg.norm_obs.then_some(&expert.state.obs_norm);
+    let res = irgail_learn::ppo::evaluate(&expert.policy, norm, &mut env, args.episodes, args.seed, args.deterministic)?;
+    let ((rm, rs), (lm, ls)) = (res.return_mean_std(), res.length_mean_std());
+    println!(
+        "{family} {config} ({mode}, {} policy, {} episodes): return {rm:.2} ± {rs:.2}, length {lm:.1} ± {ls:.1}",
+        if args.deterministic { "deterministic" } else { "stochastic" },
+        args.episodes
+    );
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! Expert policies on disk: a PPO checkpoint (`<stem>.safetensors` + `<stem>.json`) in a run
+//! directory, with the robot instance and observation mode it was trained on.
+use anyhow::{bail, Context, Result};
+use candle_core::Device;
+use irgail_learn::policy::ActorCritic;
+use irgail_learn::ppo::PpoState;
+use irgail_robots::{Family, ObsMode, RobotConfig};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// What a run directory was trained on; stored in every checkpoint's JSON under `run`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    /// The robot instance.
+    pub robot: RobotConfig,
+    /// The observation mode.
+    pub obs: ObsMode,
+    /// The PPO preset the run started from.
+    pub preset: String,
+    /// The seed.
+    pub seed: u64,
+    /// Planned environment steps.
+    pub total_steps: u64,
+    /// irgail version and git commit that wrote the checkpoint.
+    pub code_version: String,
+}
+
+/// The version string written into metadata.
+pub fn code_version() -> String {
+    format!("irgail {} ({})", env!("CARGO_PKG_VERSION"), env!("IRGAIL_COMMIT"))
+}
+
+/// A loaded policy with its normalisation and provenance.
+pub struct Expert {
+    /// Networks.
+    pub policy: ActorCritic,
+    /// Learner state (observation statistics, hyperparameters, counters).
+    pub state: PpoState,
+    /// What it was trained on.
+    pub run: RunInfo,
+}
+
+/// Loads checkpoint `stem` from `dir` (`policy` for a finished run, `checkpoint` for the latest).
+pub fn load(dir: &Path, stem: &str) -> Result<Expert> {
+    let (tensors, meta) = irgail_learn::checkpoint::load(dir, stem, &Device::Cpu)?;
+    let run: RunInfo = serde_json::from_value(meta["run"].clone())
+        .with_context(|| format!("{}/{stem}.json has no valid 'run' section (not an irgail checkpoint?)", dir.display()))?;
+    let state: PpoState = serde_json::from_value(meta["ppo"].clone())
+        .with_context(|| format!("{}/{stem}.json has no valid 'ppo' section", dir.display()))?;
+    let obs_dim = state.obs_norm.rms.mean.len();
+    let act_dim = tensors
+        .get("log_std")
+        .map(|t| t.dims()[0])
+        .with_context(|| format!("{}/{stem}.safetensors has no 'log_std' tensor", dir.display()))?;
+    let policy = ActorCritic::new(obs_dim, act_dim, &state.cfg.net, state.seed, &Device::Cpu)?;
+    irgail_learn::ppo::trainer::load_vars(&policy, &tensors)?;
+    Ok(Expert { policy, state, run })
+}
+
+/// Loads the final policy of a run directory, or its latest checkpoint if it has not finished.
+pub fn load_dir(dir: &Path) -> Result<Expert> {
+    for stem in ["policy", "checkpoint"] {
+        if dir.join(format!("{stem}.json")).exists() {
+            return load(dir, stem);
+        }
+    }
+    bail!("{} holds no policy (expected policy.json/.safetensors or checkpoint.json/.safetensors from `irgail train-expert`)", dir.display())
+}
+
+/// Checks that a policy fits a robot: same family and observation size.
+pub fn check_fits(expert: &Expert, family: Family, obs_dim: usize, act_dim: usize) -> Result<()> {
+    if expert.run.robot.family() != family {
+        bail!("the policy was trained on robot family '{}', not '{family}'", expert.run.robot.family());
+    }
+    if expert.policy.obs_dim() != obs_dim || expert.policy.act_dim() != act_dim {
+        bail!(
+            "the policy takes observations of size {} and gives actions of size {}; this robot has {obs_dim} and {act_dim} (other observation mode?)",
+            expert.policy.obs_dim(),
+            expert.policy.act_dim()
+        );
+    }
+    Ok(())
+}

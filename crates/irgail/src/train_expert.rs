@@ -1,0 +1,186 @@
+//! `irgail train-expert`: PPO on one robot instance with the true reward, resumable.
+//!
+//! The output directory holds `run.json` (what is being trained), `progress.csv` (one row per
+//! update), `checkpoint.{safetensors,json}` (the latest resumable state, written atomically every
+//! `--checkpoint-every` updates), and at the end `policy.{safetensors,json}` and
+//! `learning_curve.png`. Started again with the same `--out`, a killed run resumes from its
+//! checkpoint: the log is cut back to the checkpoint's update, so no row is lost or repeated;
+//! episodes that were in progress restart from fresh resets.
+use crate::expert::{code_version, RunInfo};
+use crate::RobotArgs;
+use anyhow::{bail, Context, Result};
+use candle_core::Device;
+use irgail_learn::ppo::{Ppo, PpoConfig, PpoState, UpdateStats};
+use irgail_robots::RobotEnv;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Options of `irgail train-expert`.
+#[derive(clap::Args)]
+pub struct TrainExpertArgs {
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// Environment steps.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub steps: u64,
+    /// Seed of weights, actions, minibatches and resets.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory (created; a run already there is resumed).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// PPO preset: default (CleanRL) or a robot name (rl-zoo's tuned settings).
+    #[arg(long, default_value = "default")]
+    pub preset: String,
+    /// TOML file with PPO settings on top of the preset.
+    #[arg(long)]
+    pub ppo_config: Option<PathBuf>,
+    /// PPO setting overrides, `field=value` (repeatable), e.g. --set num_envs=8 --set net.hidden=[128,128].
+    #[arg(long = "set")]
+    pub sets: Vec<String>,
+    /// Updates between checkpoints.
+    #[arg(long, default_value_t = 10)]
+    pub checkpoint_every: usize,
+    /// No progress bar (a line per checkpoint instead).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The PPO configuration: preset, then file, then `--set` overrides.
+pub fn ppo_config(preset: &str, file: Option<&Path>, sets: &[String]) -> Result<PpoConfig> {
+    let mut cfg = PpoConfig::preset(preset)?;
+    if let Some(f) = file {
+        let text = std::fs::read_to_string(f).with_context(|| format!("cannot read PPO config {}", f.display()))?;
+        cfg = PpoConfig::from_toml(&cfg, &text).with_context(|| format!("in {}", f.display()))?;
+    }
+    for s in sets {
+        cfg = cfg.set(s)?;
+    }
+    Ok(cfg)
+}
+
+const CSV_HEADER: &str = "update,global_step,episode_return,episode_length,episodes,learning_rate,policy_loss,value_loss,entropy,approx_kl,clip_fraction,explained_variance,grad_norm,steps_per_second,rollout_seconds,update_seconds";
+
+fn csv_row(s: &UpdateStats) -> String {
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1},{:.4},{:.4}",
+        s.update,
+        s.global_step,
+        s.episode_return,
+        s.episode_length,
+        s.episodes,
+        s.learning_rate,
+        s.policy_loss,
+        s.value_loss,
+        s.entropy,
+        s.approx_kl,
+        s.clip_fraction,
+        s.explained_variance,
+        s.grad_norm,
+        s.steps_per_second,
+        s.rollout_seconds,
+        s.update_seconds
+    )
+}
+
+/// Keeps the header and the rows of updates ≤ `last_update`.
+fn truncate_log(path: &Path, last_update: usize) -> Result<()> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut out = String::from(CSV_HEADER);
+    out.push('\n');
+    for line in text.lines().skip(1) {
+        match line.split(',').next().and_then(|u| u.parse::<usize>().ok()) {
+            Some(u) if u <= last_update => {
+                out.push_str(line);
+                out.push('\n');
+            }
+            _ => {}
+        }
+    }
+    irgail_learn::checkpoint::write_atomic(path, out.as_bytes())?;
+    Ok(())
+}
+
+fn make_envs(args: &TrainExpertArgs, n: usize) -> Result<Vec<RobotEnv>> {
+    let config = args.robot.robot_config()?;
+    Ok((0..n).map(|_| RobotEnv::new(&config, args.robot.obs)).collect::<Result<Vec<_>, _>>()?)
+}
+
+fn save(dir: &Path, stem: &str, ppo: &Ppo<RobotEnv>, run: &RunInfo) -> Result<()> {
+    let meta = serde_json::json!({ "run": run, "ppo": ppo.state });
+    irgail_learn::checkpoint::save(dir, stem, &ppo.tensors(), meta)?;
+    Ok(())
+}
+
+pub fn run(args: &TrainExpertArgs) -> Result<()> {
+    let config = args.robot.robot_config()?;
+    let cfg = ppo_config(&args.preset, args.ppo_config.as_deref(), &args.sets)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let run = RunInfo {
+        robot: config.clone(),
+        obs: args.robot.obs,
+        preset: args.preset.clone(),
+        seed: args.seed,
+        total_steps: args.steps,
+        code_version: code_version(),
+    };
+    let log_path = args.out.join("progress.csv");
+    let mut ppo = if args.out.join("checkpoint.json").exists() {
+        let (tensors, meta) = irgail_learn::checkpoint::load(&args.out, "checkpoint", &Device::Cpu)?;
+        let saved: RunInfo = serde_json::from_value(meta["run"].clone()).context("checkpoint.json has no valid 'run' section")?;
+        let same = |a: &RunInfo, b: &RunInfo| (&a.robot, a.obs, &a.preset, a.seed, a.total_steps) == (&b.robot, b.obs, &b.preset, b.seed, b.total_steps);
+        if !same(&saved, &run) {
+            bail!(
+                "{} holds a different run ({} {} preset {} seed {} for {} steps); use another --out or the same options",
+                args.out.display(),
+                saved.robot,
+                saved.obs,
+                saved.preset,
+                saved.seed,
+                saved.total_steps
+            );
+        }
+        let state: PpoState = serde_json::from_value(meta["ppo"].clone()).context("checkpoint.json has no valid 'ppo' section")?;
+        if state.cfg != cfg {
+            bail!("the PPO settings differ from the checkpoint's; resume with the same --preset/--ppo-config/--set");
+        }
+        let envs = make_envs(args, state.cfg.num_envs)?;
+        let ppo = Ppo::restore(state, &tensors, envs, &Device::Cpu)?;
+        truncate_log(&log_path, ppo.state.update)?;
+        eprintln!("resuming {} at update {} ({} steps)", args.out.display(), ppo.state.update, ppo.state.global_step);
+        ppo
+    } else {
+        std::fs::write(&log_path, format!("{CSV_HEADER}\n"))?;
+        Ppo::new(cfg.clone(), make_envs(args, cfg.num_envs)?, args.steps, args.seed, &Device::Cpu)?
+    };
+    irgail_learn::checkpoint::write_atomic(&args.out.join("run.json"), serde_json::to_string_pretty(&run)?.as_bytes())?;
+    let bar = crate::progress::bar(ppo.state.total_updates as u64 * cfg.batch_size() as u64, args.quiet);
+    bar.set_position(ppo.state.global_step);
+    let mut log = std::fs::OpenOptions::new().append(true).open(&log_path)?;
+    while !ppo.finished() {
+        let stats = match ppo.train_iteration() {
+            Ok(s) => s,
+            Err(e @ irgail_learn::LearnError::Diverged { .. }) => {
+                bar.abandon();
+                bail!("{e} ({}/checkpoint.*)", args.out.display());
+            }
+            Err(e) => return Err(e.into()),
+        };
+        writeln!(log, "{}", csv_row(&stats))?;
+        bar.set_position(stats.global_step);
+        bar.set_message(format!("return {:.1}  {:.0} steps/s", stats.episode_return, stats.steps_per_second));
+        if stats.update % args.checkpoint_every == 0 || ppo.finished() {
+            log.flush()?;
+            save(&args.out, "checkpoint", &ppo, &run)?;
+            if args.quiet {
+                eprintln!("update {} step {} return {:.1}", stats.update, stats.global_step, stats.episode_return);
+            }
+        }
+    }
+    bar.finish();
+    save(&args.out, "policy", &ppo, &run)?;
+    crate::plot::learning_curve(&log_path, &args.out.join("learning_curve.png"), &format!("{} ({}, seed {})", config, args.robot.obs, args.seed))?;
+    let (r, l) = ppo.recent_means();
+    println!("trained {} for {} steps: recent return {r:.1}, length {l:.0}; policy in {}", config.family(), ppo.state.global_step, args.out.display());
+    Ok(())
+}
