@@ -4,10 +4,13 @@ use crate::Result;
 use candle_core::{backprop::GradStore, Tensor, Var};
 
 /// Adam with learning rate `lr`, β = (0.9, 0.999) and `eps`, plus global gradient-norm clipping.
+///
+/// The arithmetic runs on plain `f32` slices (one pass per variable) rather than as a dozen small
+/// tensor operations per variable: for PPO's small networks that is most of an update's cost.
 pub struct Adam {
     vars: Vec<(String, Var)>,
-    m: Vec<Tensor>,
-    v: Vec<Tensor>,
+    m: Vec<Vec<f32>>,
+    v: Vec<Vec<f32>>,
     /// Steps taken (for bias correction).
     pub step: usize,
     /// Learning rate.
@@ -21,19 +24,14 @@ impl Adam {
     /// An optimiser for `vars` (sorted by name, so its state has a stable layout).
     pub fn new(mut vars: Vec<(String, Var)>, lr: f64, eps: f64) -> Result<Self> {
         vars.sort_by(|a, b| a.0.cmp(&b.0));
-        let zeros = |v: &Var| v.as_tensor().zeros_like();
-        let m = vars
+        let m: Vec<Vec<f32>> = vars
             .iter()
-            .map(|(_, v)| zeros(v))
-            .collect::<candle_core::Result<Vec<_>>>()?;
-        let v = vars
-            .iter()
-            .map(|(_, v)| zeros(v))
-            .collect::<candle_core::Result<Vec<_>>>()?;
+            .map(|(_, v)| vec![0.0; v.as_tensor().elem_count()])
+            .collect();
         Ok(Self {
-            vars,
+            v: m.clone(),
             m,
-            v,
+            vars,
             step: 0,
             lr,
             eps,
@@ -42,52 +40,73 @@ impl Adam {
         })
     }
 
+    fn grads(&self, grads: &GradStore) -> Result<Vec<Option<Vec<f32>>>> {
+        let mut out = Vec::with_capacity(self.vars.len());
+        for (_, var) in &self.vars {
+            out.push(match grads.get(var.as_tensor()) {
+                Some(g) => Some(g.flatten_all()?.to_vec1::<f32>()?),
+                None => None,
+            });
+        }
+        Ok(out)
+    }
+
     /// Global L2 norm of the gradients of the optimised variables.
     pub fn grad_norm(&self, grads: &GradStore) -> Result<f64> {
-        let mut sq = 0.0f64;
-        for (_, var) in &self.vars {
-            if let Some(g) = grads.get(var.as_tensor()) {
-                sq += g.sqr()?.sum_all()?.to_scalar::<f32>()? as f64;
-            }
-        }
-        Ok(sq.sqrt())
+        Ok(norm(&self.grads(grads)?))
     }
 
     /// One step; gradients are scaled so their global norm is at most `max_norm` (if given).
     /// Returns the gradient norm before clipping.
     pub fn step(&mut self, grads: &GradStore, max_norm: Option<f64>) -> Result<f64> {
-        let norm = self.grad_norm(grads)?;
+        let gs = self.grads(grads)?;
+        let total = norm(&gs);
         let scale = match max_norm {
-            Some(c) if norm > c => c / (norm + 1e-6),
+            Some(c) if total > c => c / (total + 1e-6),
             _ => 1.0,
-        };
+        } as f32;
         self.step += 1;
-        let (b1, b2) = (self.beta1, self.beta2);
-        let c1 = 1.0 - b1.powi(self.step as i32);
-        let c2 = 1.0 - b2.powi(self.step as i32);
-        for (i, (_, var)) in self.vars.iter().enumerate() {
-            let Some(g) = grads.get(var.as_tensor()) else {
-                continue;
-            };
-            let g = (g * scale)?;
-            self.m[i] = ((&self.m[i] * b1)? + (&g * (1.0 - b1))?)?;
-            self.v[i] = ((&self.v[i] * b2)? + (g.sqr()? * (1.0 - b2))?)?;
-            let m_hat = (&self.m[i] / c1)?;
-            let v_hat = (&self.v[i] / c2)?;
-            let update = (m_hat / (v_hat.sqrt()? + self.eps)?)?;
-            var.set(&(var.as_tensor() - (update * self.lr)?)?)?;
+        let (b1, b2) = (self.beta1 as f32, self.beta2 as f32);
+        let c1 = 1.0 - self.beta1.powi(self.step as i32);
+        let c2 = 1.0 - self.beta2.powi(self.step as i32);
+        // θ −= lr·m̂/(√v̂ + ε), with m̂ = m/c1, v̂ = v/c2.
+        let (step_size, eps) = ((self.lr / c1) as f32, self.eps as f32);
+        let inv_sqrt_c2 = (1.0 / c2.sqrt()) as f32;
+        for (i, g) in gs.iter().enumerate() {
+            let Some(g) = g else { continue };
+            let var = &self.vars[i].1;
+            let mut p = var.as_tensor().flatten_all()?.to_vec1::<f32>()?;
+            let (m, v) = (&mut self.m[i], &mut self.v[i]);
+            for k in 0..p.len() {
+                let gk = g[k] * scale;
+                m[k] = b1 * m[k] + (1.0 - b1) * gk;
+                v[k] = b2 * v[k] + (1.0 - b2) * gk * gk;
+                p[k] -= step_size * m[k] / (v[k].sqrt() * inv_sqrt_c2 + eps);
+            }
+            var.set(&Tensor::from_vec(
+                p,
+                var.as_tensor().shape(),
+                var.as_tensor().device(),
+            )?)?;
         }
-        Ok(norm)
+        Ok(total)
     }
 
     /// The moment tensors by name (`adam.m.<var>`, `adam.v.<var>`), for checkpoints.
-    pub fn state(&self) -> Vec<(String, Tensor)> {
+    pub fn state(&self) -> Result<Vec<(String, Tensor)>> {
         let mut out = Vec::new();
-        for (i, (name, _)) in self.vars.iter().enumerate() {
-            out.push((format!("adam.m.{name}"), self.m[i].clone()));
-            out.push((format!("adam.v.{name}"), self.v[i].clone()));
+        for (i, (name, var)) in self.vars.iter().enumerate() {
+            let (shape, dev) = (var.as_tensor().shape(), var.as_tensor().device());
+            out.push((
+                format!("adam.m.{name}"),
+                Tensor::from_vec(self.m[i].clone(), shape, dev)?,
+            ));
+            out.push((
+                format!("adam.v.{name}"),
+                Tensor::from_vec(self.v[i].clone(), shape, dev)?,
+            ));
         }
-        out
+        Ok(out)
     }
 
     /// Restores moments saved by [`Adam::state`]; `lookup` returns a saved tensor by name.
@@ -107,12 +126,24 @@ impl Adam {
                         var.as_tensor().dims()
                     ));
                 }
-                *slot = t;
+                *slot = t
+                    .flatten_all()
+                    .and_then(|t| t.to_vec1::<f32>())
+                    .map_err(|e| e.to_string())?;
             }
         }
         self.step = step;
         Ok(())
     }
+}
+
+fn norm(gs: &[Option<Vec<f32>>]) -> f64 {
+    gs.iter()
+        .flatten()
+        .flat_map(|g| g.iter())
+        .map(|&x| (x as f64) * (x as f64))
+        .sum::<f64>()
+        .sqrt()
 }
 
 #[cfg(test)]
@@ -151,7 +182,7 @@ mod tests {
         // Norm 50 clipped to 0.5: the first step is still lr·sign(g) (Adam is scale-free) —
         // check the clip through the second moment instead.
         opt.step(&grads, Some(0.5)).unwrap();
-        let v = opt.v[0].to_vec1::<f32>().unwrap();
+        let v = opt.v[0].clone();
         // v = (1 − β2)·(g·0.5/50)² = 0.001·(0.3², 0.4²).
         assert!(
             (v[0] - 0.001 * 0.09).abs() < 1e-7 && (v[1] - 0.001 * 0.16).abs() < 1e-7,

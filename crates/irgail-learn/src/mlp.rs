@@ -21,7 +21,7 @@ pub enum Activation {
 impl Activation {
     fn apply(self, x: &Tensor) -> Result<Tensor> {
         Ok(match self {
-            Activation::Tanh => x.tanh()?,
+            Activation::Tanh => crate::fast_tanh::tanh(x)?,
             Activation::Relu => x.relu()?,
             Activation::Elu => x.elu(1.0)?,
         })

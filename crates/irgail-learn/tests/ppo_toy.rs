@@ -79,7 +79,7 @@ fn save_and_load_give_identical_actions() {
     irgail_learn::checkpoint::save(
         &dir,
         "policy",
-        &ppo.tensors(),
+        &ppo.tensors().unwrap(),
         serde_json::json!({ "ppo": state_json }),
     )
     .unwrap();

@@ -27,7 +27,11 @@ pub struct RunInfo {
 
 /// The version string written into metadata.
 pub fn code_version() -> String {
-    format!("irgail {} ({})", env!("CARGO_PKG_VERSION"), env!("IRGAIL_COMMIT"))
+    format!(
+        "irgail {} ({})",
+        env!("CARGO_PKG_VERSION"),
+        env!("IRGAIL_COMMIT")
+    )
 }
 
 /// A loaded policy with its normalisation and provenance.
@@ -43,15 +47,24 @@ pub struct Expert {
 /// Loads checkpoint `stem` from `dir` (`policy` for a finished run, `checkpoint` for the latest).
 pub fn load(dir: &Path, stem: &str) -> Result<Expert> {
     let (tensors, meta) = irgail_learn::checkpoint::load(dir, stem, &Device::Cpu)?;
-    let run: RunInfo = serde_json::from_value(meta["run"].clone())
-        .with_context(|| format!("{}/{stem}.json has no valid 'run' section (not an irgail checkpoint?)", dir.display()))?;
+    let run: RunInfo = serde_json::from_value(meta["run"].clone()).with_context(|| {
+        format!(
+            "{}/{stem}.json has no valid 'run' section (not an irgail checkpoint?)",
+            dir.display()
+        )
+    })?;
     let state: PpoState = serde_json::from_value(meta["ppo"].clone())
         .with_context(|| format!("{}/{stem}.json has no valid 'ppo' section", dir.display()))?;
     let obs_dim = state.obs_norm.rms.mean.len();
     let act_dim = tensors
         .get("log_std")
         .map(|t| t.dims()[0])
-        .with_context(|| format!("{}/{stem}.safetensors has no 'log_std' tensor", dir.display()))?;
+        .with_context(|| {
+            format!(
+                "{}/{stem}.safetensors has no 'log_std' tensor",
+                dir.display()
+            )
+        })?;
     let policy = ActorCritic::new(obs_dim, act_dim, &state.cfg.net, state.seed, &Device::Cpu)?;
     irgail_learn::ppo::trainer::load_vars(&policy, &tensors)?;
     Ok(Expert { policy, state, run })
@@ -70,7 +83,10 @@ pub fn load_dir(dir: &Path) -> Result<Expert> {
 /// Checks that a policy fits a robot: same family and observation size.
 pub fn check_fits(expert: &Expert, family: Family, obs_dim: usize, act_dim: usize) -> Result<()> {
     if expert.run.robot.family() != family {
-        bail!("the policy was trained on robot family '{}', not '{family}'", expert.run.robot.family());
+        bail!(
+            "the policy was trained on robot family '{}', not '{family}'",
+            expert.run.robot.family()
+        );
     }
     if expert.policy.obs_dim() != obs_dim || expert.policy.act_dim() != act_dim {
         bail!(

@@ -50,7 +50,8 @@ pub struct TrainExpertArgs {
 pub fn ppo_config(preset: &str, file: Option<&Path>, sets: &[String]) -> Result<PpoConfig> {
     let mut cfg = PpoConfig::preset(preset)?;
     if let Some(f) = file {
-        let text = std::fs::read_to_string(f).with_context(|| format!("cannot read PPO config {}", f.display()))?;
+        let text = std::fs::read_to_string(f)
+            .with_context(|| format!("cannot read PPO config {}", f.display()))?;
         cfg = PpoConfig::from_toml(&cfg, &text).with_context(|| format!("in {}", f.display()))?;
     }
     for s in sets {
@@ -103,19 +104,22 @@ fn truncate_log(path: &Path, last_update: usize) -> Result<()> {
 
 fn make_envs(args: &TrainExpertArgs, n: usize) -> Result<Vec<RobotEnv>> {
     let config = args.robot.robot_config()?;
-    Ok((0..n).map(|_| RobotEnv::new(&config, args.robot.obs)).collect::<Result<Vec<_>, _>>()?)
+    Ok((0..n)
+        .map(|_| RobotEnv::new(&config, args.robot.obs))
+        .collect::<Result<Vec<_>, _>>()?)
 }
 
 fn save(dir: &Path, stem: &str, ppo: &Ppo<RobotEnv>, run: &RunInfo) -> Result<()> {
     let meta = serde_json::json!({ "run": run, "ppo": ppo.state });
-    irgail_learn::checkpoint::save(dir, stem, &ppo.tensors(), meta)?;
+    irgail_learn::checkpoint::save(dir, stem, &ppo.tensors()?, meta)?;
     Ok(())
 }
 
 pub fn run(args: &TrainExpertArgs) -> Result<()> {
     let config = args.robot.robot_config()?;
     let cfg = ppo_config(&args.preset, args.ppo_config.as_deref(), &args.sets)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
     let run = RunInfo {
         robot: config.clone(),
         obs: args.robot.obs,
@@ -126,9 +130,14 @@ pub fn run(args: &TrainExpertArgs) -> Result<()> {
     };
     let log_path = args.out.join("progress.csv");
     let mut ppo = if args.out.join("checkpoint.json").exists() {
-        let (tensors, meta) = irgail_learn::checkpoint::load(&args.out, "checkpoint", &Device::Cpu)?;
-        let saved: RunInfo = serde_json::from_value(meta["run"].clone()).context("checkpoint.json has no valid 'run' section")?;
-        let same = |a: &RunInfo, b: &RunInfo| (&a.robot, a.obs, &a.preset, a.seed, a.total_steps) == (&b.robot, b.obs, &b.preset, b.seed, b.total_steps);
+        let (tensors, meta) =
+            irgail_learn::checkpoint::load(&args.out, "checkpoint", &Device::Cpu)?;
+        let saved: RunInfo = serde_json::from_value(meta["run"].clone())
+            .context("checkpoint.json has no valid 'run' section")?;
+        let same = |a: &RunInfo, b: &RunInfo| {
+            (&a.robot, a.obs, &a.preset, a.seed, a.total_steps)
+                == (&b.robot, b.obs, &b.preset, b.seed, b.total_steps)
+        };
         if !same(&saved, &run) {
             bail!(
                 "{} holds a different run ({} {} preset {} seed {} for {} steps); use another --out or the same options",
@@ -140,21 +149,39 @@ pub fn run(args: &TrainExpertArgs) -> Result<()> {
                 saved.total_steps
             );
         }
-        let state: PpoState = serde_json::from_value(meta["ppo"].clone()).context("checkpoint.json has no valid 'ppo' section")?;
+        let state: PpoState = serde_json::from_value(meta["ppo"].clone())
+            .context("checkpoint.json has no valid 'ppo' section")?;
         if state.cfg != cfg {
             bail!("the PPO settings differ from the checkpoint's; resume with the same --preset/--ppo-config/--set");
         }
         let envs = make_envs(args, state.cfg.num_envs)?;
         let ppo = Ppo::restore(state, &tensors, envs, &Device::Cpu)?;
         truncate_log(&log_path, ppo.state.update)?;
-        eprintln!("resuming {} at update {} ({} steps)", args.out.display(), ppo.state.update, ppo.state.global_step);
+        eprintln!(
+            "resuming {} at update {} ({} steps)",
+            args.out.display(),
+            ppo.state.update,
+            ppo.state.global_step
+        );
         ppo
     } else {
         std::fs::write(&log_path, format!("{CSV_HEADER}\n"))?;
-        Ppo::new(cfg.clone(), make_envs(args, cfg.num_envs)?, args.steps, args.seed, &Device::Cpu)?
+        Ppo::new(
+            cfg.clone(),
+            make_envs(args, cfg.num_envs)?,
+            args.steps,
+            args.seed,
+            &Device::Cpu,
+        )?
     };
-    irgail_learn::checkpoint::write_atomic(&args.out.join("run.json"), serde_json::to_string_pretty(&run)?.as_bytes())?;
-    let bar = crate::progress::bar(ppo.state.total_updates as u64 * cfg.batch_size() as u64, args.quiet);
+    irgail_learn::checkpoint::write_atomic(
+        &args.out.join("run.json"),
+        serde_json::to_string_pretty(&run)?.as_bytes(),
+    )?;
+    let bar = crate::progress::bar(
+        ppo.state.total_updates as u64 * cfg.batch_size() as u64,
+        args.quiet,
+    );
     bar.set_position(ppo.state.global_step);
     let mut log = std::fs::OpenOptions::new().append(true).open(&log_path)?;
     while !ppo.finished() {
@@ -168,19 +195,40 @@ pub fn run(args: &TrainExpertArgs) -> Result<()> {
         };
         writeln!(log, "{}", csv_row(&stats))?;
         bar.set_position(stats.global_step);
-        bar.set_message(format!("return {:.1}  {:.0} steps/s", stats.episode_return, stats.steps_per_second));
+        bar.set_message(format!(
+            "return {:.1}  {:.0} steps/s",
+            stats.episode_return, stats.steps_per_second
+        ));
         if stats.update % args.checkpoint_every == 0 || ppo.finished() {
             log.flush()?;
             save(&args.out, "checkpoint", &ppo, &run)?;
             if args.quiet {
-                eprintln!("update {} step {} return {:.1}", stats.update, stats.global_step, stats.episode_return);
+                eprintln!(
+                    "update {} step {} return {:.1}",
+                    stats.update, stats.global_step, stats.episode_return
+                );
             }
         }
     }
     bar.finish();
     save(&args.out, "policy", &ppo, &run)?;
-    crate::plot::learning_curve(&log_path, &args.out.join("learning_curve.png"), &format!("{} ({}, seed {})", config, args.robot.obs, args.seed))?;
+    crate::plot::learning_curve(
+        &log_path,
+        &args.out.join("learning_curve.png"),
+        &format!(
+            "{} {} ({}, seed {})",
+            config.family(),
+            config,
+            args.robot.obs,
+            args.seed
+        ),
+    )?;
     let (r, l) = ppo.recent_means();
-    println!("trained {} for {} steps: recent return {r:.1}, length {l:.0}; policy in {}", config.family(), ppo.state.global_step, args.out.display());
+    println!(
+        "trained {} for {} steps: recent return {r:.1}, length {l:.0}; policy in {}",
+        config.family(),
+        ppo.state.global_step,
+        args.out.display()
+    );
     Ok(())
 }

@@ -182,7 +182,7 @@ impl<E: Env> Ppo<E> {
     }
 
     /// All tensors to save: the networks' parameters and the optimiser's moments.
-    pub fn tensors(&self) -> Vec<(String, Tensor)> {
+    pub fn tensors(&self) -> Result<Vec<(String, Tensor)>> {
         let mut out: Vec<(String, Tensor)> = self
             .policy
             .vars
@@ -192,9 +192,9 @@ impl<E: Env> Ppo<E> {
             .iter()
             .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
             .collect();
-        out.extend(self.opt.state());
+        out.extend(self.opt.state()?);
         out.sort_by(|a, b| a.0.cmp(&b.0));
-        out
+        Ok(out)
     }
 
     /// The environments.

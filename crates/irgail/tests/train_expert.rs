@@ -1,0 +1,253 @@
+//! `irgail train-expert` and `irgail evaluate` end to end on real MuJoCo: PPO learns the
+//! inverted pendulum, a killed run resumes without losing or repeating an update, and bad
+//! options or checkpoints are refused with a clear message.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_irgail"));
+    c.env_remove("RUST_BACKTRACE");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("irgail-te-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn updates_in_log(dir: &Path) -> Vec<usize> {
+    let text = std::fs::read_to_string(dir.join("progress.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+/// Mean return printed by `irgail evaluate`.
+fn evaluated_return(out: &Output) -> f64 {
+    let s = String::from_utf8_lossy(&out.stdout);
+    let after = s
+        .split("return ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no return in: {s} {}", String::from_utf8_lossy(&out.stderr)));
+    after.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn ppo_reaches_900_on_the_inverted_pendulum() {
+    let dir = tmp("ip");
+    let d = dir.to_str().unwrap();
+    let o = run(&[
+        "train-expert",
+        "--robot",
+        "inverted_pendulum",
+        "--steps",
+        "81920",
+        "--seed",
+        "1",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "policy.safetensors",
+        "policy.json",
+        "checkpoint.json",
+        "progress.csv",
+        "learning_curve.png",
+        "run.json",
+    ] {
+        assert!(dir.join(f).exists(), "missing {f}");
+    }
+    assert_eq!(updates_in_log(&dir), (1..=40).collect::<Vec<_>>());
+    let e = run(&[
+        "evaluate",
+        "--policy",
+        d,
+        "--episodes",
+        "5",
+        "--deterministic",
+    ]);
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    let r = evaluated_return(&e);
+    assert!(r >= 900.0, "deterministic return {r} after 81920 steps");
+    // The policy runs on another instance of the family, and refuses another family.
+    let other = run(&[
+        "evaluate",
+        "--policy",
+        d,
+        "--config",
+        "pole_length=1.2",
+        "--episodes",
+        "2",
+    ]);
+    assert!(
+        other.status.success(),
+        "{}",
+        String::from_utf8_lossy(&other.stderr)
+    );
+    let bad = run(&["evaluate", "--policy", d, "--config", "thigh_length=1.2"]);
+    assert!(
+        !bad.status.success()
+            && String::from_utf8_lossy(&bad.stderr).contains("has no parameter 'thigh_length'")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_killed_run_resumes_without_losing_or_repeating_updates() {
+    let dir = tmp("resume");
+    let d = dir.to_str().unwrap().to_string();
+    let args = [
+        "train-expert",
+        "--robot",
+        "inverted_pendulum",
+        "--steps",
+        "15360",
+        "--seed",
+        "3",
+        "--out",
+        &d,
+        "--quiet",
+        "--checkpoint-every",
+        "2",
+        "--set",
+        "num_steps=512",
+        "--set",
+        "num_minibatches=8",
+    ];
+    let mut child = bin()
+        .args(args)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once a checkpoint beyond update 4 exists, mid-run.
+    let start = Instant::now();
+    loop {
+        let ckpt = std::fs::read_to_string(dir.join("checkpoint.json")).unwrap_or_default();
+        let update = serde_json::from_str::<serde_json::Value>(&ckpt)
+            .ok()
+            .and_then(|v| v["ppo"]["update"].as_u64())
+            .unwrap_or(0);
+        if update >= 4 {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no checkpoint appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!dir.join("policy.json").exists(), "killed before the end");
+    // Resuming with other options is refused; with the same ones it completes.
+    let mut other = args.to_vec();
+    other[6] = "4";
+    let o = run(&other);
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("holds a different run")
+    );
+    let o = run(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        updates_in_log(&dir),
+        (1..=30).collect::<Vec<_>>(),
+        "every update exactly once"
+    );
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("policy.json")).unwrap()).unwrap();
+    assert_eq!(meta["ppo"]["global_step"], 15360);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_options_and_checkpoints_are_refused() {
+    let dir = tmp("bad");
+    let d = dir.to_str().unwrap();
+    let fails = |args: &[&str], needle: &str| {
+        let o = run(args);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(
+            !o.status.success() && err.contains(needle) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    };
+    fails(
+        &[
+            "train-expert",
+            "--robot",
+            "hopper",
+            "--out",
+            d,
+            "--preset",
+            "fastest",
+        ],
+        "valid presets: default",
+    );
+    fails(
+        &[
+            "train-expert",
+            "--robot",
+            "hopper",
+            "--out",
+            d,
+            "--set",
+            "learning_rate=-3",
+        ],
+        "learning_rate = -3",
+    );
+    fails(
+        &[
+            "train-expert",
+            "--robot",
+            "hopper",
+            "--out",
+            d,
+            "--set",
+            "num_minibatches=99999",
+        ],
+        "a minibatch would be empty",
+    );
+    fails(
+        &[
+            "train-expert",
+            "--robot",
+            "hopper",
+            "--out",
+            d,
+            "--set",
+            "gamm=0.9",
+        ],
+        "unknown field",
+    );
+    fails(
+        &["evaluate", "--policy", "/nonexistent/run"],
+        "holds no policy",
+    );
+    // A truncated checkpoint.
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = run(&[
+        "train-expert",
+        "--robot",
+        "inverted_pendulum",
+        "--steps",
+        "2048",
+        "--out",
+        d,
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let w = dir.join("policy.safetensors");
+    let bytes = std::fs::read(&w).unwrap();
+    std::fs::write(&w, &bytes[..bytes.len() / 2]).unwrap();
+    fails(&["evaluate", "--policy", d], "truncated");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
