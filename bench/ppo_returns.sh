@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# PPO returns at a fixed budget: every robot at c = 1, the default (CleanRL) and the tuned
+# (rl-zoo) preset, several seeds. Runs JOBS trainings at a time (each uses one core), resumable:
+# a finished run is skipped, a killed one resumes. Writes one line per run to
+# bench/results/ppo_returns.csv (final training return = mean of the last 20 episodes, and a
+# 10-episode deterministic evaluation), then prints a summary table.
+# Usage: bench/ppo_returns.sh [STEPS] [SEEDS] [JOBS] [ROBOTS...]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+steps=${1:-1000000}
+seeds=${2:-3}
+jobs=${3:-2}
+shift $(( $# > 3 ? 3 : $# )) || true
+robots=${*:-inverted_pendulum inverted_double_pendulum swimmer hopper walker2d half_cheetah}
+cd "$root"
+./scripts/setup_mujoco.sh
+cargo build --release --quiet -p irgail
+runs="$root/runs/ppo_returns"
+out="$root/bench/results/ppo_returns.csv"
+mkdir -p "$runs"
+[ -f "$out" ] || echo "robot,preset,seed,steps,train_return,eval_return_mean,eval_return_std,wall_seconds,commit" > "$out"
+commit=$(git rev-parse --short HEAD)
+
+one() {
+  local robot=$1 preset=$2 seed=$3
+  local dir="$runs/${robot}_${preset}_s${seed}_${steps}"
+  local name="${robot},${preset},${seed},${steps},"
+  grep -q "^${name}" "$out" && return 0
+  local t0=$(date +%s)
+  ./target/release/irgail train-expert --robot "$robot" --preset "$preset" --steps "$steps" --seed "$seed" \
+    --out "$dir" --quiet --checkpoint-every 20 > "$dir.log" 2>&1 || { echo "FAILED: $robot $preset $seed (see $dir.log)"; return 0; }
+  local t1=$(date +%s)
+  local train=$(tail -n 1 "$dir/progress.csv" | cut -d, -f3)
+  local eval=$(./target/release/irgail evaluate --policy "$dir" --episodes 10 --deterministic)
+  local mean=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\1/')
+  local std=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\2/')
+  echo "${name}${train},${mean},${std},$((t1 - t0)),${commit}" >> "$out"
+  echo "done: $robot $preset seed $seed: train $train, eval $mean ± $std ($((t1 - t0)) s)"
+}
+export -f one
+export runs out steps commit
+
+# Default presets first (cheaper), then the tuned ones.
+{
+  for preset in default tuned; do
+    for seed in $(seq 1 "$seeds"); do
+      for robot in $robots; do
+        p=$preset; [ "$preset" = tuned ] && p=$robot
+        echo "$robot $p $seed"
+      done
+    done
+  done
+} | xargs -P "$jobs" -L 1 bash -c 'one "$@"' _
+
+echo
+echo "| robot | preset | seeds | train return (mean ± std over seeds) | deterministic eval (mean ± std over seeds) |"
+echo "|---|---|---|---|---|"
+python3 - "$out" "$steps" <<'PY'
+import csv, statistics, sys
+rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["steps"] == sys.argv[2]]
+keys = sorted({(r["robot"], r["preset"]) for r in rows})
+for robot, preset in keys:
+    rs = [r for r in rows if (r["robot"], r["preset"]) == (robot, preset)]
+    tr = [float(r["train_return"]) for r in rs]
+    ev = [float(r["eval_return_mean"]) for r in rs]
+    sd = lambda x: statistics.pstdev(x) if len(x) > 1 else 0.0
+    name = "default" if preset == "default" else "tuned"
+    print(f"| {robot} | {name} | {len(rs)} | {statistics.mean(tr):.1f} ± {sd(tr):.1f} | {statistics.mean(ev):.1f} ± {sd(ev):.1f} |")
+PY
