@@ -11,6 +11,7 @@ pub mod checkpoint;
 pub mod error;
 pub mod fast_tanh;
 pub mod gae;
+pub mod linear_op;
 pub mod mlp;
 pub mod normalize;
 pub mod policy;

@@ -126,9 +126,14 @@ impl Mlp {
         let mut h = x.clone();
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
-            h = h.matmul(&w.t()?)?.broadcast_add(b)?;
-            if i < last {
-                h = self.act.apply(&h)?;
+            let hidden = i < last;
+            if hidden && self.act == Activation::Tanh {
+                h = crate::linear_op::linear(&h, w, b, true)?;
+            } else {
+                h = crate::linear_op::linear(&h, w, b, false)?;
+                if hidden {
+                    h = self.act.apply(&h)?;
+                }
             }
         }
         Ok(h)

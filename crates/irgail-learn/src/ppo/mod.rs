@@ -2,6 +2,7 @@
 //! `ppo_continuous_action.py`: config, rollout, advantages, update, evaluation.
 pub mod config;
 pub mod eval;
+pub mod fused;
 pub mod loss;
 pub mod rollout;
 pub mod trainer;

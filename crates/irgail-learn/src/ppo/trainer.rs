@@ -1,10 +1,11 @@
 //! The PPO training loop: collect a rollout, compute advantages, update for several epochs.
-use super::loss::{clipped_surrogate, explained_variance, normalize_advantages, value_loss};
+use super::fused;
+use super::loss::{explained_variance, normalize_advantages};
 use super::{PpoConfig, Rollout};
 use crate::adam::Adam;
 use crate::gae::{compute_gae, GaeInput};
 use crate::normalize::{ObsNormalizer, RewardScaler};
-use crate::policy::{gaussian_entropy, gaussian_log_prob, ActorCritic};
+use crate::policy::ActorCritic;
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor};
 use irgail_core::{Env, ThreadedVecEnv};
@@ -375,22 +376,32 @@ impl<E: Env> Ppo<E> {
                         .collect()
                 };
                 let obs = Tensor::from_vec(gather(&r.obs, od), (mb, od), &dev)?;
-                let act = Tensor::from_vec(gather(&r.actions, ad), (mb, ad), &dev)?;
-                let old_logp = Tensor::from_vec(gather(&r.log_probs, 1), mb, &dev)?;
-                let old_v = Tensor::from_vec(gather(&r.values, 1), mb, &dev)?;
-                let ret = Tensor::from_vec(gather(&returns, 1), mb, &dev)?;
                 let mut a = gather(&adv, 1);
                 if cfg.norm_adv {
                     a = normalize_advantages(&a);
                 }
-                let a = Tensor::from_vec(a, mb, &dev)?;
-                let mean = self.policy.mean(&obs)?;
-                let new_logp = gaussian_log_prob(&act, &mean, self.policy.log_std())?;
-                let (pg_loss, ratio) = clipped_surrogate(&new_logp, &old_logp, &a, cfg.clip_coef)?;
-                let v = self.policy.value(&obs)?;
-                let v_loss = value_loss(&v, &old_v, &ret, cfg.clip_vloss.then_some(cfg.clip_coef))?;
-                let entropy = gaussian_entropy(self.policy.log_std())?;
-                let loss = ((&pg_loss - (&entropy * cfg.ent_coef)?)? + (&v_loss * cfg.vf_coef)?)?;
+                // The losses are fused candle ops with analytic gradients (see fused.rs).
+                let (pg_loss, diag) = fused::policy_loss(
+                    &self.policy.mean(&obs)?,
+                    self.policy.log_std(),
+                    fused::PolicyLoss {
+                        actions: gather(&r.actions, ad),
+                        old_log_probs: gather(&r.log_probs, 1),
+                        advantages: a,
+                        clip: cfg.clip_coef,
+                        ent_coef: cfg.ent_coef,
+                        diagnostics: Default::default(),
+                    },
+                )?;
+                let v_loss = fused::value_loss(
+                    &self.policy.value(&obs)?,
+                    fused::ValueLoss {
+                        old_values: gather(&r.values, 1),
+                        returns: gather(&returns, 1),
+                        clip: cfg.clip_vloss.then_some(cfg.clip_coef),
+                    },
+                )?;
+                let loss = (&pg_loss + (&v_loss * cfg.vf_coef)?)?;
                 let loss_value = loss.to_scalar::<f32>()?;
                 if !loss_value.is_finite() {
                     return Err(LearnError::Diverged {
@@ -399,23 +410,15 @@ impl<E: Env> Ppo<E> {
                     });
                 }
                 let norm = self.opt.step(&loss.backward()?, Some(cfg.max_grad_norm))?;
-                // Diagnostics, as CleanRL computes them.
-                let ratio_v = ratio.to_vec1::<f32>()?;
-                let kl = ratio_v
-                    .iter()
-                    .map(|&q| (q as f64 - 1.0) - (q as f64).ln())
-                    .sum::<f64>()
-                    / mb as f64;
-                clipped += ratio_v
-                    .iter()
-                    .filter(|&&q| ((q as f64) - 1.0).abs() > cfg.clip_coef)
-                    .count() as f64;
+                let d = *diag.lock().expect("diagnostics lock");
+                let kl = d.approx_kl;
+                clipped += d.clipped as f64;
                 seen += mb as f64;
                 norms += norm;
                 n_steps += 1.0;
-                stats.policy_loss = pg_loss.to_scalar::<f32>()? as f64;
+                stats.policy_loss = d.pg_loss;
                 stats.value_loss = v_loss.to_scalar::<f32>()? as f64;
-                stats.entropy = entropy.to_scalar::<f32>()? as f64;
+                stats.entropy = d.entropy;
                 stats.approx_kl = kl;
                 if cfg.target_kl.is_some_and(|t| kl > t) {
                     break 'epochs;

@@ -1,0 +1,246 @@
+//! A fully connected layer (y = x·Wᵀ + b, optionally followed by tanh) as one candle op with a
+//! hand-written backward pass, both on the `gemm` kernels candle itself uses.
+//!
+//! Composed from candle's ops a layer is a transpose, a matmul, a broadcast add (whose backward
+//! is a strided reduction) and a tanh: four graph nodes forward and more backward, each with
+//! ~2 µs of overhead, which dominated PPO's updates on 64-unit layers. Tests compare values and
+//! gradients with the composed version.
+use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
+use gemm::{gemm, Parallelism};
+
+/// The layer op; `tanh` fuses the activation.
+pub struct LinearOp {
+    /// Apply tanh to the output.
+    pub tanh: bool,
+}
+
+fn contiguous<'a>(s: &'a CpuStorage, l: &Layout) -> candle_core::Result<&'a [f32]> {
+    let CpuStorage::F32(d) = s else {
+        candle_core::bail!("linear op supports f32 only")
+    };
+    let Some((a, b)) = l.contiguous_offsets() else {
+        candle_core::bail!("linear op needs contiguous inputs")
+    };
+    Ok(&d[a..b])
+}
+
+/// dst[m×n] = lhs[m×k] · rhs[k×n], all row-major with the given (row, column) strides.
+#[allow(clippy::too_many_arguments)]
+fn matmul(
+    m: usize,
+    n: usize,
+    k: usize,
+    dst: &mut [f32],
+    lhs: &[f32],
+    lhs_rs: usize,
+    lhs_cs: usize,
+    rhs: &[f32],
+    rhs_rs: usize,
+    rhs_cs: usize,
+) {
+    assert!(dst.len() >= m * n);
+    // SAFETY: the strides describe in-bounds elements of `lhs` (m×k) and `rhs` (k×n), which the
+    // callers size accordingly; dst is m×n row-major.
+    unsafe {
+        gemm(
+            m,
+            n,
+            k,
+            dst.as_mut_ptr(),
+            1,
+            n as isize,
+            false,
+            lhs.as_ptr(),
+            lhs_cs as isize,
+            lhs_rs as isize,
+            rhs.as_ptr(),
+            rhs_cs as isize,
+            rhs_rs as isize,
+            0.0,
+            1.0,
+            false,
+            false,
+            false,
+            Parallelism::None,
+        );
+    }
+}
+
+impl CustomOp3 for LinearOp {
+    fn name(&self) -> &'static str {
+        "linear"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sx: &CpuStorage,
+        lx: &Layout,
+        sw: &CpuStorage,
+        lw: &Layout,
+        sb: &CpuStorage,
+        lb: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let (x, w, b) = (
+            contiguous(sx, lx)?,
+            contiguous(sw, lw)?,
+            contiguous(sb, lb)?,
+        );
+        let (&[batch, inp], &[out, inp_w]) = (lx.dims(), lw.dims()) else {
+            candle_core::bail!(
+                "linear op: x must be [B, I] and W [O, I], got {:?} and {:?}",
+                lx.dims(),
+                lw.dims()
+            )
+        };
+        if inp != inp_w || b.len() != out {
+            candle_core::bail!(
+                "linear op: x {:?}, W {:?}, b {:?} do not fit",
+                lx.dims(),
+                lw.dims(),
+                lb.dims()
+            );
+        }
+        let mut y = vec![0.0f32; batch * out];
+        // y = x · Wᵀ: element (k = i, n = o) of Wᵀ is W[o, i].
+        matmul(batch, out, inp, &mut y, x, inp, 1, w, 1, inp);
+        for row in y.chunks_mut(out) {
+            for (v, bias) in row.iter_mut().zip(b) {
+                *v += bias;
+            }
+        }
+        if self.tanh {
+            let pre = y.clone();
+            crate::fast_tanh::tanh_slice(&pre, &mut y);
+        }
+        Ok((CpuStorage::F32(y), Shape::from((batch, out))))
+    }
+
+    fn bwd(
+        &self,
+        x: &Tensor,
+        w: &Tensor,
+        _b: &Tensor,
+        res: &Tensor,
+        grad: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let (batch, inp) = x.dims2()?;
+        let out = w.dims2()?.0;
+        let mut dz = grad.flatten_all()?.to_vec1::<f32>()?;
+        if self.tanh {
+            let y = res.flatten_all()?.to_vec1::<f32>()?;
+            for (g, y) in dz.iter_mut().zip(&y) {
+                *g *= 1.0 - y * y;
+            }
+        }
+        let (xv, wv) = (
+            x.flatten_all()?.to_vec1::<f32>()?,
+            w.flatten_all()?.to_vec1::<f32>()?,
+        );
+        // dx = dz · W.
+        let mut dx = vec![0.0f32; batch * inp];
+        matmul(batch, inp, out, &mut dx, &dz, out, 1, &wv, inp, 1);
+        // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
+        let mut dw = vec![0.0f32; out * inp];
+        matmul(out, inp, batch, &mut dw, &dz, 1, out, &xv, inp, 1);
+        let mut db = vec![0.0f32; out];
+        for row in dz.chunks(out) {
+            for (d, g) in db.iter_mut().zip(row) {
+                *d += g;
+            }
+        }
+        let dev = x.device();
+        Ok((
+            Some(Tensor::from_vec(dx, (batch, inp), dev)?),
+            Some(Tensor::from_vec(dw, (out, inp), dev)?),
+            Some(Tensor::from_vec(db, out, dev)?),
+        ))
+    }
+}
+
+/// y = x·Wᵀ + b (then tanh if `tanh`) for `x [B, I]`, `w [O, I]`, `b [O]`: the fused op on CPU
+/// f32, candle's composed ops elsewhere.
+pub fn linear(x: &Tensor, w: &Tensor, b: &Tensor, tanh: bool) -> candle_core::Result<Tensor> {
+    if x.device().is_cpu() && x.dtype() == candle_core::DType::F32 {
+        x.contiguous()?
+            .apply_op3(&w.contiguous()?, &b.contiguous()?, LinearOp { tanh })
+    } else {
+        let y = x.matmul(&w.t()?)?.broadcast_add(b)?;
+        if tanh {
+            y.tanh()
+        } else {
+            Ok(y)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::{Device, Var};
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn values_and_gradients_equal_the_composed_layer() {
+        let dev = Device::Cpu;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(2);
+        let mut r = |n: usize| {
+            (0..n)
+                .map(|_| rng.random_range(-1.0f32..1.0))
+                .collect::<Vec<_>>()
+        };
+        let (bsz, i, o) = (7, 5, 3);
+        for tanh in [false, true] {
+            let (xv, wv, bv, up) = (r(bsz * i), r(o * i), r(o), r(bsz * o));
+            let mk = |v: &Vec<f32>, s: &[usize]| {
+                Var::from_tensor(&Tensor::from_vec(v.clone(), s, &dev).unwrap()).unwrap()
+            };
+            let (x1, w1, b1) = (mk(&xv, &[bsz, i]), mk(&wv, &[o, i]), mk(&bv, &[o]));
+            let (x2, w2, b2) = (mk(&xv, &[bsz, i]), mk(&wv, &[o, i]), mk(&bv, &[o]));
+            let upstream = Tensor::from_vec(up, (bsz, o), &dev).unwrap();
+            let fused = linear(x1.as_tensor(), w1.as_tensor(), b1.as_tensor(), tanh).unwrap();
+            let mut composed = x2
+                .as_tensor()
+                .matmul(&w2.as_tensor().t().unwrap())
+                .unwrap()
+                .broadcast_add(b2.as_tensor())
+                .unwrap();
+            if tanh {
+                composed = composed.tanh().unwrap();
+            }
+            let g1 = fused
+                .mul(&upstream)
+                .unwrap()
+                .sum_all()
+                .unwrap()
+                .backward()
+                .unwrap();
+            let g2 = composed
+                .mul(&upstream)
+                .unwrap()
+                .sum_all()
+                .unwrap()
+                .backward()
+                .unwrap();
+            let close = |a: &Tensor, b: &Tensor| {
+                let (a, b) = (
+                    a.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+                    b.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+                );
+                a.len() == b.len() && a.iter().zip(&b).all(|(p, q)| (p - q).abs() < 1e-5)
+            };
+            assert!(close(&fused, &composed), "values, tanh {tanh}");
+            for ((v1, v2), name) in [(&x1, &x2), (&w1, &w2), (&b1, &b2)]
+                .into_iter()
+                .zip(["dx", "dW", "db"])
+            {
+                assert!(
+                    close(
+                        g1.get(v1.as_tensor()).unwrap(),
+                        g2.get(v2.as_tensor()).unwrap()
+                    ),
+                    "{name}, tanh {tanh}"
+                );
+            }
+        }
+    }
+}
