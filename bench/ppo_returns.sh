@@ -20,6 +20,9 @@ out="$root/bench/results/ppo_returns.csv"
 mkdir -p "$runs"
 [ -f "$out" ] || echo "robot,preset,seed,steps,train_return,eval_return_mean,eval_return_std,wall_seconds,commit" > "$out"
 commit=$(git rev-parse --short HEAD)
+# A private copy of the binary, so that rebuilding during the benchmark does not change it.
+bin="$runs/irgail-$commit"
+cp target/release/irgail "$bin"
 
 one() {
   local robot=$1 preset=$2 seed=$3
@@ -27,18 +30,18 @@ one() {
   local name="${robot},${preset},${seed},${steps},"
   grep -q "^${name}" "$out" && return 0
   local t0=$(date +%s)
-  ./target/release/irgail train-expert --robot "$robot" --preset "$preset" --steps "$steps" --seed "$seed" \
+  "$bin" train-expert --robot "$robot" --preset "$preset" --steps "$steps" --seed "$seed" \
     --out "$dir" --quiet --checkpoint-every 20 > "$dir.log" 2>&1 || { echo "FAILED: $robot $preset $seed (see $dir.log)"; return 0; }
   local t1=$(date +%s)
   local train=$(tail -n 1 "$dir/progress.csv" | cut -d, -f3)
-  local eval=$(./target/release/irgail evaluate --policy "$dir" --episodes 10 --deterministic)
+  local eval=$("$bin" evaluate --policy "$dir" --episodes 10 --deterministic)
   local mean=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\1/')
   local std=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\2/')
   echo "${name}${train},${mean},${std},$((t1 - t0)),${commit}" >> "$out"
   echo "done: $robot $preset seed $seed: train $train, eval $mean ± $std ($((t1 - t0)) s)"
 }
 export -f one
-export runs out steps commit
+export runs out steps commit bin
 
 # Default presets first (cheaper), then the tuned ones.
 {
