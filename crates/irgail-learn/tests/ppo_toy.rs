@@ -63,11 +63,61 @@ fn the_same_seed_gives_the_same_run() {
     let run = |seed| {
         let mut ppo = learner(seed, 4 * 128 * 3);
         (0..3)
-            .map(|_| ppo.train_iteration().unwrap().policy_loss)
+            .map(|_| {
+                let s = ppo.train_iteration().unwrap();
+                (s.episode_return, s.policy_loss)
+            })
             .collect::<Vec<_>>()
     };
-    assert_eq!(run(7), run(7));
-    assert_ne!(run(7), run(8));
+    let a = run(7);
+    assert!(
+        a.iter().all(|(r, _)| r.is_finite()),
+        "episodes finished: {a:?}"
+    );
+    assert_eq!(a, run(7));
+    assert_ne!(a, run(8));
+}
+
+/// An environment whose rewards turn NaN after a while, to make the loss diverge.
+struct PoisonedRewards(PointMass, usize);
+
+impl irgail_core::Env for PoisonedRewards {
+    fn observation_space(&self) -> &irgail_core::BoxSpace {
+        self.0.observation_space()
+    }
+    fn action_space(&self) -> &irgail_core::BoxSpace {
+        self.0.action_space()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        self.0.reset(seed)
+    }
+    fn step(&mut self, a: &[f64]) -> Result<irgail_core::Step, irgail_core::EnvError> {
+        self.1 += 1;
+        let mut s = self.0.step(a)?;
+        if self.1 > 150 {
+            s.reward = f64::NAN;
+        }
+        Ok(s)
+    }
+}
+
+#[test]
+fn a_nan_loss_stops_training_with_a_diverged_error() {
+    let envs = (0..4)
+        .map(|_| PoisonedRewards(PointMass::new(50), 0))
+        .collect();
+    let mut ppo = Ppo::new(config(), envs, 100_000, 1, &Device::Cpu).unwrap();
+    ppo.train_iteration().unwrap();
+    let before = ppo.policy.log_std().to_vec1::<f32>().unwrap();
+    let err = ppo.train_iteration().unwrap_err();
+    assert!(
+        matches!(err, irgail_learn::LearnError::Diverged { update: 2, .. }),
+        "{err}"
+    );
+    assert!(err.to_string().contains("not finite"), "{err}");
+    // The failed update changed nothing.
+    assert_eq!(ppo.policy.log_std().to_vec1::<f32>().unwrap(), before);
+    assert_eq!(ppo.state.update, 1);
 }
 
 #[test]

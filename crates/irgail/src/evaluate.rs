@@ -11,9 +11,15 @@ pub struct EvaluateArgs {
     /// A run directory from `irgail train-expert`.
     #[arg(long)]
     pub policy: PathBuf,
+    /// Robot family to evaluate on (must be the policy's; default: the policy's).
+    #[arg(long)]
+    pub robot: Option<irgail_robots::Family>,
     /// Another robot instance of the same family (default: the policy's own robot).
     #[arg(long)]
     pub config: Option<String>,
+    /// Observation mode (default: the policy's).
+    #[arg(long)]
+    pub obs: Option<ObsMode>,
     /// Episodes.
     #[arg(long, default_value_t = 10)]
     pub episodes: usize,
@@ -27,12 +33,19 @@ pub struct EvaluateArgs {
 
 pub fn run(args: &EvaluateArgs) -> Result<()> {
     let expert = crate::expert::load_dir(&args.policy)?;
-    let family = expert.run.robot.family();
+    let family = args.robot.unwrap_or(expert.run.robot.family());
+    if family != expert.run.robot.family() {
+        anyhow::bail!(
+            "{} holds a policy for robot family '{}', not '{family}'",
+            args.policy.display(),
+            expert.run.robot.family()
+        );
+    }
     let config = match &args.config {
         Some(c) => RobotConfig::parse(family, c)?,
         None => expert.run.robot.clone(),
     };
-    let mode: ObsMode = expert.run.obs;
+    let mode: ObsMode = args.obs.unwrap_or(expert.run.obs);
     let mut env = RobotEnv::new(&config, mode)?;
     crate::expert::check_fits(&expert, family, env.obs_dim(), env.act_dim())?;
     let norm = expert.state.cfg.norm_obs.then_some(&expert.state.obs_norm);
