@@ -6,6 +6,7 @@
 //! What it does **not** do: physics, rendering, learning.
 #![warn(missing_docs)]
 
+pub mod dataset;
 pub mod env;
 pub mod error;
 pub mod fork_join;

@@ -2,6 +2,7 @@
 //!
 //! Run without arguments for the built-in default job; `irgail --help` lists the commands.
 mod bench_env;
+mod collect;
 mod demo;
 mod evaluate;
 mod expert;
@@ -59,6 +60,8 @@ enum Command {
     TrainExpert(train_expert::TrainExpertArgs),
     /// Mean ± std return of a trained policy, on its robot or another instance of the family.
     Evaluate(evaluate::EvaluateArgs),
+    /// Expert demonstrations and representation training data (random robots in the ball B).
+    Collect(collect::CollectArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -83,6 +86,7 @@ fn main() {
         Command::Replay(a) => replay::run(&a),
         Command::TrainExpert(a) => train_expert::run(&a),
         Command::Evaluate(a) => evaluate::run(&a),
+        Command::Collect(a) => collect::run(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
     };
     if let Err(e) = result {

@@ -1,0 +1,300 @@
+//! `irgail collect`: expert demonstrations, and the representation module's training data
+//! (random-policy rollouts on robots sampled in the ball B, plus expert rollouts where random
+//! data does not cover the states that matter).
+//!
+//! Choices (the paper's counts, its sampling details left open):
+//! - demonstrations: `--trajectories` (32) episodes split evenly over the experts, each with the
+//!   expert's mean action (deterministic), reset seeds `seed + k`;
+//! - random data: `--random-robots` (16) robots drawn from B (`irgail_robots::sampling`), each
+//!   rolled out for `--random-steps` (4000) steps of uniform random actions with auto-reset;
+//! - expert data mixed into the representation set: `--expert-repr-steps` (2000) steps per expert
+//!   with its stochastic policy. A random policy falls within ~6 (pendulums) to ~20 (Hopper,
+//!   Walker2d) steps and never runs or swims at speed (Swimmer, HalfCheetah), so every family
+//!   gets expert data by default; `--expert-repr-steps 0` turns it off.
+use crate::expert::{code_version, load_dir, Expert};
+use anyhow::{bail, Context, Result};
+use irgail_core::dataset::{self, DatasetHeader, RobotSource, Transitions};
+use irgail_core::Env;
+use irgail_robots::sampling::Ball;
+use irgail_robots::{Family, ObsMode, RobotConfig, RobotEnv};
+use rand::SeedableRng;
+use std::path::{Path, PathBuf};
+
+/// Options of `irgail collect`.
+#[derive(clap::Args)]
+pub struct CollectArgs {
+    /// Robot family.
+    #[arg(long)]
+    pub robot: Family,
+    /// Observation mode (must be the experts').
+    #[arg(long, default_value = "angle")]
+    pub obs: ObsMode,
+    /// Expert run directories (from `irgail train-expert`), comma separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub experts: Vec<PathBuf>,
+    /// Output directory: demos.safetensors and repr.safetensors.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Demonstration episodes in total.
+    #[arg(long, default_value_t = 32)]
+    pub trajectories: usize,
+    /// Robots sampled in B for random rollouts.
+    #[arg(long, default_value_t = 16)]
+    pub random_robots: usize,
+    /// Random-policy steps per robot.
+    #[arg(long, default_value_t = 4000)]
+    pub random_steps: usize,
+    /// Expert steps per expert mixed into the representation data.
+    #[arg(long, default_value_t = 2000)]
+    pub expert_repr_steps: usize,
+    /// Seed of sampling, resets and actions.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// How a rollout chooses actions.
+pub enum Actor<'a> {
+    /// Uniform random actions.
+    Random,
+    /// An expert, with its mean action when `deterministic`.
+    Expert {
+        expert: &'a Expert,
+        deterministic: bool,
+    },
+}
+
+/// Rolls out `actor` on `env` until `episodes` episodes or `steps` steps, whichever comes first,
+/// appending to `out` with robot id `robot`; episode ids start at `*next_episode`. Returns the
+/// returns of the finished episodes.
+#[allow(clippy::too_many_arguments)]
+pub fn rollout(
+    env: &mut RobotEnv,
+    actor: &Actor,
+    episodes: usize,
+    steps: usize,
+    seed: u64,
+    robot: u32,
+    next_episode: &mut u32,
+    out: &mut Transitions,
+) -> Result<Vec<f64>> {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed ^ 0xc011ec7);
+    let space = env.action_space().clone();
+    let c = env.config().values().to_vec();
+    let mut returns = Vec::new();
+    let (mut t, mut ep) = (0, 0);
+    let mut norm = Vec::new();
+    while ep < episodes && t < steps {
+        let mut obs = env.reset(Some(seed + ep as u64));
+        let mut ret = 0.0;
+        loop {
+            let mut a = match actor {
+                Actor::Random => space.sample(&mut rng),
+                Actor::Expert {
+                    expert,
+                    deterministic,
+                } => {
+                    if expert.state.cfg.norm_obs {
+                        expert.state.obs_norm.normalize_into(&obs, &mut norm);
+                    } else {
+                        norm = obs.iter().map(|&x| x as f32).collect();
+                    }
+                    expert
+                        .policy
+                        .act(&norm, &mut rng, *deterministic)?
+                        .actions
+                        .iter()
+                        .map(|&x| x as f64)
+                        .collect()
+                }
+            };
+            space.clip(&mut a);
+            let s = env.step(&a)?;
+            out.push(
+                &obs,
+                &a,
+                &s.obs,
+                &c,
+                s.reward,
+                s.terminated,
+                s.truncated,
+                *next_episode,
+                robot,
+            );
+            ret += s.reward;
+            t += 1;
+            obs = s.obs.clone();
+            if s.done() || t >= steps {
+                if s.done() {
+                    returns.push(ret);
+                }
+                break;
+            }
+        }
+        ep += 1;
+        *next_episode += 1;
+    }
+    Ok(returns)
+}
+
+fn header(family: Family, obs: ObsMode, robots: Vec<RobotSource>, purpose: &str) -> DatasetHeader {
+    DatasetHeader {
+        version: dataset::FORMAT_VERSION,
+        family: family.name().into(),
+        obs_mode: obs.to_string(),
+        config_names: family.params().iter().map(|p| p.name.to_string()).collect(),
+        robots,
+        purpose: purpose.into(),
+        code_version: code_version(),
+    }
+}
+
+fn source(config: &RobotConfig, policy: Option<&Path>, seed: u64) -> RobotSource {
+    RobotSource {
+        config: config.values().to_vec(),
+        policy_kind: if policy.is_some() { "expert" } else { "random" }.into(),
+        policy: policy.map(|p| p.display().to_string()),
+        seed,
+    }
+}
+
+pub fn run(args: &CollectArgs) -> Result<()> {
+    if args.trajectories < args.experts.len() {
+        bail!(
+            "--trajectories {} is fewer than the {} experts: every expert needs at least one",
+            args.trajectories,
+            args.experts.len()
+        );
+    }
+    let experts = args
+        .experts
+        .iter()
+        .map(|d| load_dir(d).with_context(|| format!("expert {}", d.display())))
+        .collect::<Result<Vec<_>>>()?;
+    for (e, d) in experts.iter().zip(&args.experts) {
+        if e.run.robot.family() != args.robot || e.run.obs != args.obs {
+            bail!(
+                "expert {} was trained on {} with {} observations, not {} with {}",
+                d.display(),
+                e.run.robot.family(),
+                e.run.obs,
+                args.robot,
+                args.obs
+            );
+        }
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let cfg_dim = args.robot.params().len();
+    let probe = RobotEnv::new(&RobotConfig::default_for(args.robot), args.obs)?;
+    let (od, ad) = (probe.obs_dim(), probe.act_dim());
+
+    // Demonstrations.
+    let mut demos = Transitions::new(od, ad, cfg_dim);
+    let mut sources = Vec::new();
+    let mut next_episode = 0;
+    for (i, (e, dir)) in experts.iter().zip(&args.experts).enumerate() {
+        let episodes =
+            args.trajectories / experts.len() + usize::from(i < args.trajectories % experts.len());
+        let mut env = RobotEnv::new(&e.run.robot, args.obs)?;
+        let seed = args.seed + 1000 * i as u64;
+        let actor = Actor::Expert {
+            expert: e,
+            deterministic: true,
+        };
+        let returns = rollout(
+            &mut env,
+            &actor,
+            episodes,
+            usize::MAX,
+            seed,
+            i as u32,
+            &mut next_episode,
+            &mut demos,
+        )?;
+        let (m, s) = crate::demo::mean_std(&returns);
+        println!(
+            "expert {i} ({}): {episodes} demonstrations, return {m:.1} ± {s:.1}",
+            e.run.robot
+        );
+        sources.push(source(&e.run.robot, Some(dir), seed));
+    }
+    let demo_path = args.out.join("demos.safetensors");
+    dataset::save(
+        &demo_path,
+        &demos,
+        &header(args.robot, args.obs, sources, "expert demonstrations"),
+    )?;
+
+    // Representation data: random rollouts on robots from B, then expert rollouts.
+    let ball = Ball::default_for(args.robot);
+    let robots = ball.sample_inside(args.robot, args.random_robots, args.seed)?;
+    let mut repr = Transitions::new(od, ad, cfg_dim);
+    let mut sources = Vec::new();
+    let mut next_episode = 0;
+    for (i, config) in robots.iter().enumerate() {
+        let mut env = RobotEnv::new(config, args.obs)?;
+        let seed = args.seed + 10_000 + 1000 * i as u64;
+        rollout(
+            &mut env,
+            &Actor::Random,
+            usize::MAX,
+            args.random_steps,
+            seed,
+            i as u32,
+            &mut next_episode,
+            &mut repr,
+        )?;
+        sources.push(source(config, None, seed));
+    }
+    if args.expert_repr_steps > 0 {
+        for (i, (e, dir)) in experts.iter().zip(&args.experts).enumerate() {
+            let mut env = RobotEnv::new(&e.run.robot, args.obs)?;
+            let seed = args.seed + 50_000 + 1000 * i as u64;
+            let actor = Actor::Expert {
+                expert: e,
+                deterministic: false,
+            };
+            let id = sources.len() as u32;
+            rollout(
+                &mut env,
+                &actor,
+                usize::MAX,
+                args.expert_repr_steps,
+                seed,
+                id,
+                &mut next_episode,
+                &mut repr,
+            )?;
+            sources.push(source(&e.run.robot, Some(dir), seed));
+        }
+    }
+    let repr_path = args.out.join("repr.safetensors");
+    dataset::save(
+        &repr_path,
+        &repr,
+        &header(
+            args.robot,
+            args.obs,
+            sources,
+            "representation training data",
+        ),
+    )?;
+    println!(
+        "{}: {} transitions ({} episodes); {}: {} transitions from {} random robots and {} experts",
+        demo_path.display(),
+        demos.len(),
+        demos
+            .episode
+            .iter()
+            .collect::<std::collections::BTreeSet<_>>()
+            .len(),
+        repr_path.display(),
+        repr.len(),
+        robots.len(),
+        if args.expert_repr_steps > 0 {
+            experts.len()
+        } else {
+            0
+        }
+    );
+    Ok(())
+}

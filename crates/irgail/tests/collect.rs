@@ -1,0 +1,131 @@
+//! `irgail collect` on real MuJoCo: demonstrations and representation data with the documented
+//! counts and provenance, readable back with the dataset loader; mismatched experts are refused.
+use irgail_core::dataset;
+use irgail_robots::sampling::Ball;
+use irgail_robots::{Family, RobotConfig};
+use std::process::Command;
+
+fn irgail(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_irgail"))
+        .args(args)
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn collect_writes_demonstrations_and_representation_data() {
+    let root = std::env::temp_dir().join(format!("irgail-collect-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let (e1, e2, out) = (root.join("e1"), root.join("e2"), root.join("data"));
+    for (dir, cfg) in [
+        (&e1, "pole_length=2.5,gear=1.2"),
+        (&e2, "pole_length=3,gear=1.4"),
+    ] {
+        let o = irgail(&[
+            "train-expert",
+            "--robot",
+            "inverted_pendulum",
+            "--config",
+            cfg,
+            "--steps",
+            "8192",
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let experts = format!("{},{}", e1.display(), e2.display());
+    let o = irgail(&[
+        "collect",
+        "--robot",
+        "inverted_pendulum",
+        "--experts",
+        &experts,
+        "--out",
+        out.to_str().unwrap(),
+        "--trajectories",
+        "5",
+        "--random-robots",
+        "4",
+        "--random-steps",
+        "300",
+        "--expert-repr-steps",
+        "100",
+        "--seed",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (demos, h) = dataset::load(&out.join("demos.safetensors")).unwrap();
+    assert_eq!(
+        (
+            h.family.as_str(),
+            h.robots.len(),
+            demos.obs_dim,
+            demos.act_dim,
+            demos.cfg_dim
+        ),
+        ("inverted_pendulum", 2, 4, 1, 2)
+    );
+    let episodes: std::collections::BTreeSet<_> = demos.episode.iter().collect();
+    assert_eq!(episodes.len(), 5, "5 demonstrations in total");
+    // Expert 0 gets 3 episodes, expert 1 gets 2; each episode ends (terminated or truncated).
+    let per_robot = |r: u32| {
+        demos
+            .robot
+            .iter()
+            .zip(&demos.episode)
+            .filter(|(x, _)| **x == r)
+            .map(|(_, e)| e)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len()
+    };
+    assert_eq!((per_robot(0), per_robot(1)), (3, 2));
+    assert_eq!(
+        demos
+            .terminated
+            .iter()
+            .zip(&demos.truncated)
+            .filter(|(a, b)| **a || **b)
+            .count(),
+        5
+    );
+    // Each row carries its robot's configuration.
+    for (k, &r) in demos.robot.iter().enumerate() {
+        let want = &h.robots[r as usize].config;
+        assert!(
+            (demos.c[2 * k] as f64 - want[0]).abs() < 1e-6
+                && (demos.c[2 * k + 1] as f64 - want[1]).abs() < 1e-6
+        );
+    }
+    let (repr, h) = dataset::load(&out.join("repr.safetensors")).unwrap();
+    assert_eq!(repr.len(), 4 * 300 + 2 * 100);
+    let ball = Ball::default_for(Family::InvertedPendulum);
+    for src in &h.robots[..4] {
+        assert_eq!(src.policy_kind, "random");
+        assert!(
+            ball.contains(&RobotConfig::new(Family::InvertedPendulum, src.config.clone()).unwrap())
+        );
+    }
+    assert_eq!(h.robots[4].policy_kind, "expert");
+    // s_next of a non-final step is the next row's s.
+    let od = repr.obs_dim;
+    assert_eq!(&repr.s_next[..od], &repr.s[od..2 * od]);
+    // An expert of another family is refused.
+    let o = irgail(&[
+        "collect",
+        "--robot",
+        "hopper",
+        "--experts",
+        &experts,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("was trained on inverted_pendulum"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}
