@@ -16,6 +16,7 @@ pub mod mlp;
 pub mod normalize;
 pub mod policy;
 pub mod ppo;
+pub mod repr;
 
 pub use error::{LearnError, Result};
 

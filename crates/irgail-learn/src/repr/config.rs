@@ -1,0 +1,144 @@
+//! Settings of the representation module. Defaults are the authors' example code's
+//! (InvertedDoublePendulum; `shared/reference/method_notes.md` §1); where the paper and that code
+//! are silent, the choice is marked.
+use crate::mlp::Activation;
+use crate::repr::mine::MineBound;
+use crate::{LearnError, Result};
+use serde::{Deserialize, Serialize};
+
+/// Every setting of representation training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReprConfig {
+    /// Dimension of the state representation z_s (authors: 12).
+    pub z_state: usize,
+    /// Dimension of the action representation z_a (authors: 8).
+    pub z_action: usize,
+    /// Hidden sizes of both encoders, ReLU (authors: 64-128-32).
+    pub encoder_hidden: Vec<usize>,
+    /// Hidden sizes of the state decoder, ReLU (authors: 128-128-128).
+    pub state_decoder_hidden: Vec<usize>,
+    /// Hidden sizes of the action decoder, ReLU (authors: 64-128-32).
+    pub action_decoder_hidden: Vec<usize>,
+    /// Hidden sizes of the MINE statistics networks, ELU (authors: 64-128-32).
+    pub mine_hidden: Vec<usize>,
+    /// λ1, weight of I(z_s; c) + I(z_a; c). Default 10, not the authors' c_conf 300: in their
+    /// code it multiplied a constant (no gradient); with the gradient reaching the encoders, 300
+    /// made MINE's noisy gradients dominate and collapsed the action code (action
+    /// reconstruction error 0.5 of a variance of 1, on the synthetic family of the tests).
+    pub lambda_disent: f64,
+    /// λ2, weight of the latent dynamics loss (authors' c_f: 5).
+    pub lambda_dyn: f64,
+    /// λ3, weight of the KL prior terms (authors' c_kl: 0.1).
+    pub lambda_kl: f64,
+    /// Weight of the state reconstruction terms (authors' c_recon: 1).
+    pub lambda_recon: f64,
+    /// Adam learning rate of encoders, decoders and dynamics (authors: 3e-4).
+    pub learning_rate: f64,
+    /// L2 weight decay of the linear dynamics model (authors: 1e-3).
+    pub dyn_weight_decay: f64,
+    /// Training steps (authors: 10 000).
+    pub steps: usize,
+    /// Transitions per training robot in each batch, stratified (authors: 24).
+    pub batch_per_robot: usize,
+    /// MINE steps after each encoder step (authors: 4).
+    pub mine_steps: usize,
+    /// MINE Adam learning rate. Default 1e-3 (authors: 1e-4, with which T learned nothing in
+    /// our tests: estimates stayed at 0 while a probe read c from z).
+    pub mine_learning_rate: f64,
+    /// Transitions per robot in each MINE batch. Default 24, like the encoder batch (authors: 2,
+    /// too few for a usable estimate with our robot counts).
+    pub mine_batch_per_robot: usize,
+    /// Moving-average rate of the DV bias correction (authors: 0.01).
+    pub mine_ma_rate: f64,
+    /// Which MINE bound.
+    pub mine_bound: MineBound,
+    /// Let the disentangle loss's gradient reach the encoders (the paper). `false` reproduces the
+    /// authors' code, where it is computed without gradient.
+    pub mi_gradient: bool,
+    /// Fraction of each robot's transitions held out for the invariance report (choice: 0.1).
+    pub holdout_fraction: f64,
+}
+
+impl Default for ReprConfig {
+    fn default() -> Self {
+        Self {
+            z_state: 12,
+            z_action: 8,
+            encoder_hidden: vec![64, 128, 32],
+            state_decoder_hidden: vec![128, 128, 128],
+            action_decoder_hidden: vec![64, 128, 32],
+            mine_hidden: vec![64, 128, 32],
+            lambda_disent: 10.0,
+            lambda_dyn: 5.0,
+            lambda_kl: 0.1,
+            lambda_recon: 1.0,
+            learning_rate: 3e-4,
+            dyn_weight_decay: 1e-3,
+            steps: 10_000,
+            batch_per_robot: 24,
+            mine_steps: 4,
+            mine_learning_rate: 1e-3,
+            mine_batch_per_robot: 24,
+            mine_ma_rate: 0.01,
+            mine_bound: MineBound::DonskerVaradhan,
+            mi_gradient: true,
+            holdout_fraction: 0.1,
+        }
+    }
+}
+
+/// MINE's activation (authors: ELU).
+pub const MINE_ACTIVATION: Activation = Activation::Elu;
+
+impl ReprConfig {
+    /// Checks every value.
+    pub fn validate(&self) -> Result<()> {
+        let at_least_one = [
+            ("z_state", self.z_state),
+            ("z_action", self.z_action),
+            ("steps", self.steps),
+            ("batch_per_robot", self.batch_per_robot),
+            ("mine_batch_per_robot", self.mine_batch_per_robot),
+        ];
+        for (f, v) in at_least_one {
+            if v == 0 {
+                return Err(LearnError::config(f, v, "must be at least 1"));
+            }
+        }
+        for (f, v) in [
+            ("lambda_disent", self.lambda_disent),
+            ("lambda_dyn", self.lambda_dyn),
+            ("lambda_kl", self.lambda_kl),
+            ("lambda_recon", self.lambda_recon),
+            ("dyn_weight_decay", self.dyn_weight_decay),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(LearnError::config(f, v, "must be ≥ 0"));
+            }
+        }
+        for (f, v) in [
+            ("learning_rate", self.learning_rate),
+            ("mine_learning_rate", self.mine_learning_rate),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(LearnError::config(f, v, "must be positive"));
+            }
+        }
+        if !(self.mine_ma_rate > 0.0 && self.mine_ma_rate <= 1.0) {
+            return Err(LearnError::config(
+                "mine_ma_rate",
+                self.mine_ma_rate,
+                "must be in (0, 1]",
+            ));
+        }
+        if !(self.holdout_fraction > 0.0 && self.holdout_fraction < 0.5) {
+            return Err(LearnError::config(
+                "holdout_fraction",
+                self.holdout_fraction,
+                "must be in (0, 0.5)",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,331 @@
+//! The networks: Gaussian encoders Φ_s(s, c), Φ_a(a, c), decoders Γ_s(z_s, c), Γ_a(z_a, c) and the
+//! linear latent dynamics F(z_s, z_a) → z_s', with the input standardisation they were trained on.
+use super::config::ReprConfig;
+use crate::mlp::{new_var, Activation, Mlp};
+use crate::{LearnError, Result};
+use candle_core::{Device, Tensor, D};
+use candle_nn::VarMap;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Per-dimension standardisation (x − mean) / std, fitted on the training data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Standardizer {
+    /// Mean per dimension.
+    pub mean: Vec<f32>,
+    /// Standard deviation per dimension (floored at 1e-3 so constant columns stay finite).
+    pub std: Vec<f32>,
+}
+
+impl Standardizer {
+    /// Fits rows of `dim` numbers.
+    pub fn fit(data: &[f32], dim: usize) -> Self {
+        let n = (data.len() / dim).max(1) as f64;
+        let mut mean = vec![0.0f64; dim];
+        let mut var = vec![0.0f64; dim];
+        for row in data.chunks(dim) {
+            row.iter()
+                .zip(&mut mean)
+                .for_each(|(x, m)| *m += *x as f64 / n);
+        }
+        for row in data.chunks(dim) {
+            row.iter()
+                .zip(&mean)
+                .zip(&mut var)
+                .for_each(|((x, m), v)| *v += (*x as f64 - m).powi(2) / n);
+        }
+        Self {
+            mean: mean.iter().map(|&m| m as f32).collect(),
+            std: var.iter().map(|&v| (v.sqrt() as f32).max(1e-3)).collect(),
+        }
+    }
+
+    /// Standardised copy of rows.
+    pub fn apply(&self, data: &[f32]) -> Vec<f32> {
+        let d = self.mean.len();
+        data.chunks(d)
+            .flat_map(|r| {
+                r.iter()
+                    .zip(&self.mean)
+                    .zip(&self.std)
+                    .map(|((x, m), s)| (x - m) / s)
+            })
+            .collect()
+    }
+}
+
+/// The representation module's networks.
+pub struct ReprModel {
+    /// Settings.
+    pub cfg: ReprConfig,
+    /// Observation, action and configuration dimensions.
+    pub dims: (usize, usize, usize),
+    /// Parameters of encoders, decoders and dynamics.
+    pub vars: VarMap,
+    enc_s: Mlp,
+    enc_a: Mlp,
+    dec_s: Mlp,
+    dec_a: Mlp,
+    dyn_w: Tensor,
+    dyn_b: Tensor,
+    /// Standardisation of states, actions and configurations.
+    pub norm: (Standardizer, Standardizer, Standardizer),
+    device: Device,
+}
+
+/// A diagonal Gaussian `[B, z]`: mean and log-variance.
+pub struct Gaussian {
+    /// Mean.
+    pub mean: Tensor,
+    /// Log-variance.
+    pub logvar: Tensor,
+}
+
+impl Gaussian {
+    /// A reparameterised sample mean + exp(½ logvar)·ε.
+    pub fn sample(&self) -> Result<Tensor> {
+        let eps = self.mean.randn_like(0.0, 1.0)?;
+        Ok((&self.mean + ((&self.logvar * 0.5)?.exp()? * eps)?)?)
+    }
+
+    /// KL(N(mean, exp(logvar)) ‖ N(0, I)) per row, `[B]`: ½Σ(μ² + σ² − 1 − log σ²).
+    pub fn kl_to_standard_normal(&self) -> Result<Tensor> {
+        let t = ((self.mean.sqr()? + self.logvar.exp()?)? - 1.0)?.sub(&self.logvar)?;
+        Ok((t.sum(D::Minus1)? * 0.5)?)
+    }
+}
+
+fn mlp(
+    vars: &VarMap,
+    name: &str,
+    inp: usize,
+    hidden: &[usize],
+    out: usize,
+    rng: &mut impl Rng,
+    dev: &Device,
+) -> Result<Mlp> {
+    let sizes = [&[inp][..], hidden, &[out]].concat();
+    Mlp::new_default_init(vars, name, &sizes, Activation::Relu, rng, dev)
+}
+
+impl ReprModel {
+    /// Fresh networks for data of the given dimensions and standardisation.
+    pub fn new(
+        cfg: ReprConfig,
+        dims: (usize, usize, usize),
+        norm: (Standardizer, Standardizer, Standardizer),
+        rng: &mut impl Rng,
+        device: &Device,
+    ) -> Result<Self> {
+        cfg.validate()?;
+        let (od, ad, cd) = dims;
+        let (zs, za) = (cfg.z_state, cfg.z_action);
+        let vars = VarMap::new();
+        let enc_s = mlp(
+            &vars,
+            "enc_s",
+            od + cd,
+            &cfg.encoder_hidden,
+            2 * zs,
+            rng,
+            device,
+        )?;
+        let enc_a = mlp(
+            &vars,
+            "enc_a",
+            ad + cd,
+            &cfg.encoder_hidden,
+            2 * za,
+            rng,
+            device,
+        )?;
+        let dec_s = mlp(
+            &vars,
+            "dec_s",
+            zs + cd,
+            &cfg.state_decoder_hidden,
+            od,
+            rng,
+            device,
+        )?;
+        let dec_a = mlp(
+            &vars,
+            "dec_a",
+            za + cd,
+            &cfg.action_decoder_hidden,
+            ad,
+            rng,
+            device,
+        )?;
+        let bound = 1.0 / ((zs + za) as f32).sqrt();
+        let w: Vec<f32> = (0..zs * (zs + za))
+            .map(|_| rng.random_range(-bound..bound))
+            .collect();
+        let dyn_w = new_var(&vars, "dyn.weight", w, &[zs, zs + za], device)?;
+        let dyn_b = new_var(&vars, "dyn.bias", vec![0.0; zs], &[zs], device)?;
+        Ok(Self {
+            cfg,
+            dims,
+            vars,
+            enc_s,
+            enc_a,
+            dec_s,
+            dec_a,
+            dyn_w,
+            dyn_b,
+            norm,
+            device: device.clone(),
+        })
+    }
+
+    /// The device.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    fn gaussian(out: Tensor, z: usize) -> Result<Gaussian> {
+        Ok(Gaussian {
+            mean: out.narrow(1, 0, z)?,
+            logvar: out.narrow(1, z, z)?.clamp(-10.0, 10.0)?,
+        })
+    }
+
+    /// Φ_s on standardised `s [B, obs]` and `c [B, cfg]`.
+    pub fn encode_state(&self, s: &Tensor, c: &Tensor) -> Result<Gaussian> {
+        Self::gaussian(
+            self.enc_s.forward(&Tensor::cat(&[s, c], D::Minus1)?)?,
+            self.cfg.z_state,
+        )
+    }
+    /// Φ_a on standardised `a [B, act]` and `c`.
+    pub fn encode_action(&self, a: &Tensor, c: &Tensor) -> Result<Gaussian> {
+        Self::gaussian(
+            self.enc_a.forward(&Tensor::cat(&[a, c], D::Minus1)?)?,
+            self.cfg.z_action,
+        )
+    }
+    /// Γ_s(z_s, c) → standardised s.
+    pub fn decode_state(&self, z: &Tensor, c: &Tensor) -> Result<Tensor> {
+        self.dec_s.forward(&Tensor::cat(&[z, c], D::Minus1)?)
+    }
+    /// Γ_a(z_a, c) → standardised a.
+    pub fn decode_action(&self, z: &Tensor, c: &Tensor) -> Result<Tensor> {
+        self.dec_a.forward(&Tensor::cat(&[z, c], D::Minus1)?)
+    }
+    /// F(z_s, z_a) → predicted z_s'.
+    pub fn dynamics(&self, zs: &Tensor, za: &Tensor) -> Result<Tensor> {
+        Ok(Tensor::cat(&[zs, za], D::Minus1)?
+            .matmul(&self.dyn_w.t()?)?
+            .broadcast_add(&self.dyn_b)?)
+    }
+    /// ½‖W_F‖², for the dynamics model's weight decay.
+    pub fn dynamics_l2(&self) -> Result<Tensor> {
+        Ok((self.dyn_w.sqr()?.sum_all()? * 0.5)?)
+    }
+
+    fn check(&self, what: &'static str, x: &[f32], dim: usize, c: &[f32]) -> Result<usize> {
+        let cd = self.dims.2;
+        if dim == 0 || !x.len().is_multiple_of(dim) {
+            return Err(LearnError::config(
+                what,
+                x.len(),
+                format!("expected rows of {dim} numbers"),
+            ));
+        }
+        let n = x.len() / dim;
+        if c.len() != n * cd {
+            return Err(LearnError::config(
+                "configuration",
+                format!("{} numbers", c.len()),
+                format!(
+                    "{n} rows of {cd} configuration factors are needed ({} numbers)",
+                    n * cd
+                ),
+            ));
+        }
+        if let Some(i) = x.iter().chain(c).position(|v| !v.is_finite()) {
+            return Err(LearnError::config(
+                what,
+                format!("non-finite value at index {i}"),
+                "inputs must be finite",
+            ));
+        }
+        Ok(n)
+    }
+
+    /// Mean state representations of raw states `s [N, obs]` of robots with raw configurations
+    /// `c [N, cfg]`: `[N, z_s]`.
+    pub fn encode_states(&self, s: &[f32], c: &[f32]) -> Result<Vec<f32>> {
+        let n = self.check("states", s, self.dims.0, c)?;
+        let st = Tensor::from_vec(self.norm.0.apply(s), (n, self.dims.0), &self.device)?;
+        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
+        Ok(self
+            .encode_state(&st, &ct)?
+            .mean
+            .flatten_all()?
+            .to_vec1::<f32>()?)
+    }
+
+    /// Mean action representations of raw actions `a [N, act]`: `[N, z_a]`.
+    pub fn encode_actions(&self, a: &[f32], c: &[f32]) -> Result<Vec<f32>> {
+        let n = self.check("actions", a, self.dims.1, c)?;
+        let at = Tensor::from_vec(self.norm.1.apply(a), (n, self.dims.1), &self.device)?;
+        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
+        Ok(self
+            .encode_action(&at, &ct)?
+            .mean
+            .flatten_all()?
+            .to_vec1::<f32>()?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// KL(N(μ, σ²) ‖ N(0, 1)) = ½(μ² + σ² − 1 − ln σ²): for μ = (1, 0), σ² = (1, e):
+    /// ½(1 + 1 − 1 − 0) + ½(0 + e − 1 − 1) = 0.5 + 0.359141 = 0.859141.
+    #[test]
+    fn kl_of_diagonal_gaussians_by_hand() {
+        let dev = Device::Cpu;
+        let g = Gaussian {
+            mean: Tensor::new(&[[1.0f32, 0.0]], &dev).unwrap(),
+            logvar: Tensor::new(&[[0.0f32, 1.0]], &dev).unwrap(),
+        };
+        let kl = g.kl_to_standard_normal().unwrap().to_vec1::<f32>().unwrap()[0];
+        assert!((kl - 0.859141).abs() < 1e-5, "{kl}");
+    }
+
+    #[test]
+    fn encoding_checks_the_configuration_length() {
+        let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(0);
+        let id = |d| Standardizer {
+            mean: vec![0.0; d],
+            std: vec![1.0; d],
+        };
+        let cfg = ReprConfig {
+            z_state: 2,
+            z_action: 1,
+            ..ReprConfig::default()
+        };
+        let m = ReprModel::new(
+            cfg,
+            (3, 1, 2),
+            (id(3), id(1), id(2)),
+            &mut rng,
+            &Device::Cpu,
+        )
+        .unwrap();
+        assert_eq!(m.encode_states(&[0.0; 6], &[1.0; 4]).unwrap().len(), 4);
+        let e = m
+            .encode_states(&[0.0; 6], &[1.0; 3])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("2 rows of 2 configuration factors"), "{e}");
+        let e = m
+            .encode_states(&[0.0, f32::NAN, 0.0], &[1.0; 2])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("non-finite"), "{e}");
+    }
+}

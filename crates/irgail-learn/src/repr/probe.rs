@@ -1,0 +1,166 @@
+//! The invariance report: how much of the robot's configuration a freshly trained probe can
+//! read from the representation, against the same probe on the raw inputs.
+//!
+//! The probe is an MLP (64-64 ReLU, Adam 1e-3, 1500 steps of minibatch 256) regressing the
+//! standardised configuration from standardised features; it is fitted on one half of the
+//! held-out transitions and scored on the other half by R² = 1 − SSE/SST, averaged over the
+//! configuration's dimensions (those that vary). R² near 0: the features carry no recoverable
+//! information about c; near 1: c can be read off.
+use super::model::Standardizer;
+use super::train::ReprTrainer;
+use crate::adam::Adam;
+use crate::mlp::{Activation, Mlp};
+use crate::Result;
+use candle_core::{Device, Tensor};
+use candle_nn::VarMap;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use serde::Serialize;
+
+/// R² of an MLP probe predicting `targets` (`[N, tdim]`) from `features` (`[N, fdim]`).
+pub fn probe_r2(
+    features: &[f32],
+    fdim: usize,
+    targets: &[f32],
+    tdim: usize,
+    seed: u64,
+) -> Result<f64> {
+    let n = features.len() / fdim;
+    let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.shuffle(&mut rng);
+    let (fit, test) = idx.split_at(n / 2);
+    let rows = |v: &[f32], w: usize, r: &[usize]| -> Vec<f32> {
+        r.iter()
+            .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
+            .collect()
+    };
+    let norm = Standardizer::fit(&rows(features, fdim, fit), fdim);
+    let dev = Device::Cpu;
+    let vars = VarMap::new();
+    let net = Mlp::new_default_init(
+        &vars,
+        "probe",
+        &[fdim, 64, 64, tdim],
+        Activation::Relu,
+        &mut rng,
+        &dev,
+    )?;
+    let mut opt = Adam::new(
+        vars.data()
+            .lock()
+            .expect("lock")
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect(),
+        1e-3,
+        1e-8,
+    )?;
+    let xs = norm.apply(&rows(features, fdim, fit));
+    let ys = rows(targets, tdim, fit);
+    let mb = 256.min(fit.len()).max(1);
+    let mut order: Vec<usize> = (0..fit.len()).collect();
+    let mut k = order.len();
+    for _ in 0..1500 {
+        if k + mb > order.len() {
+            order.shuffle(&mut rng);
+            k = 0;
+        }
+        let b = &order[k..k + mb];
+        k += mb;
+        let x = Tensor::from_vec(rows(&xs, fdim, b), (mb, fdim), &dev)?;
+        let y = Tensor::from_vec(rows(&ys, tdim, b), (mb, tdim), &dev)?;
+        let loss = net.forward(&x)?.sub(&y)?.sqr()?.mean_all()?;
+        opt.step(&loss.backward()?, None)?;
+    }
+    let xt = Tensor::from_vec(
+        norm.apply(&rows(features, fdim, test)),
+        (test.len(), fdim),
+        &dev,
+    )?;
+    let pred = net.forward(&xt)?.flatten_all()?.to_vec1::<f32>()?;
+    let yt = rows(targets, tdim, test);
+    let mut r2s = Vec::new();
+    for d in 0..tdim {
+        let col: Vec<f64> = yt.iter().skip(d).step_by(tdim).map(|&v| v as f64).collect();
+        let mean = col.iter().sum::<f64>() / col.len() as f64;
+        let sst: f64 = col.iter().map(|v| (v - mean).powi(2)).sum();
+        if sst < 1e-9 {
+            continue;
+        }
+        let sse: f64 = col
+            .iter()
+            .zip(pred.iter().skip(d).step_by(tdim))
+            .map(|(y, &p)| (y - p as f64).powi(2))
+            .sum();
+        r2s.push(1.0 - sse / sst);
+    }
+    Ok(if r2s.is_empty() {
+        0.0
+    } else {
+        r2s.iter().sum::<f64>() / r2s.len() as f64
+    })
+}
+
+/// Held-out measurements of a trained representation.
+#[derive(Debug, Clone, Serialize)]
+pub struct InvarianceReport {
+    /// Held-out transitions used.
+    pub holdout_transitions: usize,
+    /// ½‖ŝ − s‖² with mean encodings (standardised units).
+    pub rec_state: f64,
+    /// ½‖â − a‖² with mean encodings.
+    pub rec_action: f64,
+    /// ½‖F(μ_s, μ_a) − μ_s'‖².
+    pub dynamics: f64,
+    /// Probe R² for c from sampled z_s (lower is more invariant).
+    pub r2_c_from_z_state: f64,
+    /// Probe R² for c from z_a.
+    pub r2_c_from_z_action: f64,
+    /// Probe R² for c from the raw state.
+    pub r2_c_from_state: f64,
+    /// Probe R² for c from the raw action.
+    pub r2_c_from_action: f64,
+}
+
+/// Measures the trainer's current representation on its held-out data.
+pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
+    let h = &tr.holdout;
+    let rows: Vec<usize> = (0..h.c.len() / h.dims.2).collect();
+    let dev = tr.model.device().clone();
+    let (s, a, s2, c) = h.batch(&rows, &dev)?;
+    let m = &tr.model;
+    let (ms, ma, ms2) = (
+        m.encode_state(&s, &c)?.mean,
+        m.encode_action(&a, &c)?.mean,
+        m.encode_state(&s2, &c)?.mean,
+    );
+    let sq = |x: &Tensor, y: &Tensor| -> Result<f64> {
+        Ok(x.sub(y)?.sqr()?.sum(1)?.mean_all()?.to_scalar::<f32>()? as f64 * 0.5)
+    };
+    // The probe reads sampled representations z ~ Φ(·|x, c), the stochastic code the rest of
+    // the system sees: a mean that moves with c by much less than the posterior's spread carries
+    // (almost) no information about c, but a probe on means alone would still find it.
+    let zs = m
+        .encode_state(&s, &c)?
+        .sample()?
+        .flatten_all()?
+        .to_vec1::<f32>()?;
+    let za = m
+        .encode_action(&a, &c)?
+        .sample()?
+        .flatten_all()?
+        .to_vec1::<f32>()?;
+    let cv = c.flatten_all()?.to_vec1::<f32>()?;
+    let (od, ad, cd) = h.dims;
+    Ok(InvarianceReport {
+        holdout_transitions: rows.len(),
+        rec_state: sq(&m.decode_state(&ms, &c)?, &s)?,
+        rec_action: sq(&m.decode_action(&ma, &c)?, &a)?,
+        dynamics: sq(&m.dynamics(&ms, &ma)?, &ms2)?,
+        r2_c_from_z_state: probe_r2(&zs, m.cfg.z_state, &cv, cd, seed)?,
+        r2_c_from_z_action: probe_r2(&za, m.cfg.z_action, &cv, cd, seed + 1)?,
+        r2_c_from_state: probe_r2(&h.s, od, &cv, cd, seed + 2)?,
+        r2_c_from_action: probe_r2(&h.a, ad, &cv, cd, seed + 3)?,
+    })
+}

@@ -1,0 +1,313 @@
+//! Training the representation module: alternating updates of (encoders, decoders, dynamics) and
+//! of the MINE statistics networks, on batches stratified across training robots.
+//!
+//! One step: (1) a batch of `batch_per_robot` transitions from every robot; the loss
+//! L = λ_rec·(‖ŝ − s‖² + ‖ŝ' − s'‖²)/2 + ‖â − a‖²/2 + λ1·(I_Ts(z_s; c) + I_Ta(z_a; c))
+//!     + λ2·‖F(z_s, z_a) − z_s'‖²/2 + λ3·(KL_s + KL_a)
+//! (squared errors summed over dimensions, averaged over the batch; z_s' is the sampled encoding of
+//! s', not detached) updates encoders, decoders and F, with T_s and T_a frozen; the MI terms are
+//! MINE's bias-corrected surrogate, through the encoders (or detached when `mi_gradient` is off,
+//! as in the authors' code); (2) `mine_steps` steps of T_s and T_a maximising their bounds on
+//! fresh small stratified batches, with the encoders frozen (their samples detached).
+use super::config::{ReprConfig, MINE_ACTIVATION};
+use super::mine::{Mine, MineSpec};
+use super::model::{ReprModel, Standardizer};
+use crate::adam::Adam;
+use crate::{LearnError, Result};
+use candle_core::{Device, Tensor};
+use candle_nn::VarMap;
+use irgail_core::dataset::Transitions;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg32;
+use serde::Serialize;
+
+/// Loss terms of one step (one CSV row).
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct ReprLosses {
+    /// Step index (1-based).
+    pub step: usize,
+    /// Total loss.
+    pub total: f64,
+    /// State reconstruction, ½‖ŝ − s‖².
+    pub rec_state: f64,
+    /// Next-state reconstruction, ½‖ŝ' − s'‖².
+    pub rec_next_state: f64,
+    /// Action reconstruction, ½‖â − a‖².
+    pub rec_action: f64,
+    /// Latent dynamics, ½‖F(z_s, z_a) − z_s'‖².
+    pub dynamics: f64,
+    /// KL of the state encoder to N(0, I).
+    pub kl_state: f64,
+    /// KL of the action encoder to N(0, I).
+    pub kl_action: f64,
+    /// MINE estimate of I(z_s; c) (nats).
+    pub mi_state: f64,
+    /// MINE estimate of I(z_a; c) (nats).
+    pub mi_action: f64,
+}
+
+/// Standardised training data grouped by robot, as tensors-to-be.
+pub struct ReprData {
+    /// Standardised s, a, s', c, row-major.
+    pub s: Vec<f32>,
+    /// Actions.
+    pub a: Vec<f32>,
+    /// Next states.
+    pub s_next: Vec<f32>,
+    /// Configurations.
+    pub c: Vec<f32>,
+    /// Row indices of each robot.
+    pub by_robot: Vec<Vec<usize>>,
+    /// (obs, act, cfg) dimensions.
+    pub dims: (usize, usize, usize),
+}
+
+impl ReprData {
+    /// Standardises the rows `rows` of `t` with `norm`.
+    pub fn new(
+        t: &Transitions,
+        rows: &[usize],
+        norm: &(Standardizer, Standardizer, Standardizer),
+    ) -> Self {
+        let (od, ad, cd) = (t.obs_dim, t.act_dim, t.cfg_dim);
+        let pick = |v: &[f32], w: usize| -> Vec<f32> {
+            rows.iter()
+                .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
+                .collect()
+        };
+        let robots = rows
+            .iter()
+            .map(|&i| t.robot[i] as usize)
+            .max()
+            .map_or(0, |m| m + 1);
+        let mut by_robot = vec![Vec::new(); robots];
+        for (k, &i) in rows.iter().enumerate() {
+            by_robot[t.robot[i] as usize].push(k);
+        }
+        by_robot.retain(|r| !r.is_empty());
+        Self {
+            s: norm.0.apply(&pick(&t.s, od)),
+            a: norm.1.apply(&pick(&t.a, ad)),
+            s_next: norm.0.apply(&pick(&t.s_next, od)),
+            c: norm.2.apply(&pick(&t.c, cd)),
+            by_robot,
+            dims: (od, ad, cd),
+        }
+    }
+
+    /// Tensors (s, a, s', c) of the given rows.
+    pub fn batch(&self, rows: &[usize], dev: &Device) -> Result<(Tensor, Tensor, Tensor, Tensor)> {
+        let (od, ad, cd) = self.dims;
+        let g = |v: &[f32], w: usize| -> Result<Tensor> {
+            Ok(Tensor::from_vec(
+                rows.iter()
+                    .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
+                    .collect::<Vec<_>>(),
+                (rows.len(), w),
+                dev,
+            )?)
+        };
+        Ok((
+            g(&self.s, od)?,
+            g(&self.a, ad)?,
+            g(&self.s_next, od)?,
+            g(&self.c, cd)?,
+        ))
+    }
+
+    /// `per` rows from every robot, with replacement.
+    pub fn stratified(&self, per: usize, rng: &mut impl Rng) -> Vec<usize> {
+        self.by_robot
+            .iter()
+            .flat_map(|rows| {
+                (0..per)
+                    .map(|_| rows[rng.random_range(0..rows.len())])
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    }
+}
+
+/// Splits each robot's rows: the last `fraction` of them (in file order) are held out.
+pub fn split_holdout(t: &Transitions, fraction: f64) -> (Vec<usize>, Vec<usize>) {
+    let robots = t.robot.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let mut by = vec![Vec::new(); robots];
+    for (i, &r) in t.robot.iter().enumerate() {
+        by[r as usize].push(i);
+    }
+    let (mut train, mut held) = (Vec::new(), Vec::new());
+    for rows in by {
+        let k = ((rows.len() as f64) * fraction).ceil() as usize;
+        let cut = rows
+            .len()
+            .saturating_sub(k.min(rows.len().saturating_sub(1)));
+        train.extend_from_slice(&rows[..cut]);
+        held.extend_from_slice(&rows[cut..]);
+    }
+    (train, held)
+}
+
+fn named_vars(v: &VarMap) -> Vec<(String, candle_core::Var)> {
+    v.data()
+        .lock()
+        .expect("var map lock")
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect()
+}
+
+/// The representation module with its MINE networks, optimisers and data.
+pub struct ReprTrainer {
+    /// The networks being trained.
+    pub model: ReprModel,
+    /// T_s.
+    pub mine_s: Mine,
+    /// T_a.
+    pub mine_a: Mine,
+    opt: Adam,
+    opt_ts: Adam,
+    opt_ta: Adam,
+    /// Steps done.
+    pub step: usize,
+    rng: Pcg32,
+    /// Training rows, standardised.
+    pub train: ReprData,
+    /// Held-out rows, standardised.
+    pub holdout: ReprData,
+}
+
+impl ReprTrainer {
+    /// A trainer on dataset `t` (at least two robots), seeded.
+    pub fn new(cfg: ReprConfig, t: &Transitions, seed: u64, dev: &Device) -> Result<Self> {
+        cfg.validate()?;
+        if t.is_empty() {
+            return Err(LearnError::config("dataset", "empty", "needs transitions"));
+        }
+        let (train_rows, held_rows) = split_holdout(t, cfg.holdout_fraction);
+        let pick = |v: &[f32], w: usize| -> Vec<f32> {
+            train_rows
+                .iter()
+                .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
+                .collect()
+        };
+        let norm = (
+            Standardizer::fit(&pick(&t.s, t.obs_dim), t.obs_dim),
+            Standardizer::fit(&pick(&t.a, t.act_dim), t.act_dim),
+            Standardizer::fit(&pick(&t.c, t.cfg_dim), t.cfg_dim),
+        );
+        let train = ReprData::new(t, &train_rows, &norm);
+        if train.by_robot.len() < 2 {
+            return Err(LearnError::config(
+                "dataset",
+                format!("{} robot(s)", train.by_robot.len()),
+                "invariance needs data from at least two robots",
+            ));
+        }
+        let holdout = ReprData::new(t, &held_rows, &norm);
+        let mut rng = Pcg32::seed_from_u64(seed);
+        let dims = (t.obs_dim, t.act_dim, t.cfg_dim);
+        let model = ReprModel::new(cfg.clone(), dims, norm, &mut rng, dev)?;
+        let spec = MineSpec {
+            hidden: &cfg.mine_hidden,
+            activation: MINE_ACTIVATION,
+            bound: cfg.mine_bound,
+            ma_rate: cfg.mine_ma_rate,
+        };
+        let mine_s = Mine::new(cfg.z_state, t.cfg_dim, &spec, &mut rng, dev)?;
+        let mine_a = Mine::new(cfg.z_action, t.cfg_dim, &spec, &mut rng, dev)?;
+        let opt = Adam::new(named_vars(&model.vars), cfg.learning_rate, 1e-8)?;
+        let opt_ts = Adam::new(named_vars(&mine_s.vars), cfg.mine_learning_rate, 1e-8)?;
+        let opt_ta = Adam::new(named_vars(&mine_a.vars), cfg.mine_learning_rate, 1e-8)?;
+        Ok(Self {
+            model,
+            mine_s,
+            mine_a,
+            opt,
+            opt_ts,
+            opt_ta,
+            step: 0,
+            rng,
+            train,
+            holdout,
+        })
+    }
+
+    /// One encoder/decoder/dynamics step followed by the MINE steps.
+    pub fn step(&mut self) -> Result<ReprLosses> {
+        let cfg = self.model.cfg.clone();
+        let dev = self.model.device().clone();
+        let rows = self.train.stratified(cfg.batch_per_robot, &mut self.rng);
+        let (s, a, s2, c) = self.train.batch(&rows, &dev)?;
+        let m = &self.model;
+        let (gs, ga, gs2) = (
+            m.encode_state(&s, &c)?,
+            m.encode_action(&a, &c)?,
+            m.encode_state(&s2, &c)?,
+        );
+        let (zs, za, zs2) = (gs.sample()?, ga.sample()?, gs2.sample()?);
+        let sq = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
+            Ok((x.sub(y)?.sqr()?.sum(1)?.mean_all()? * 0.5)?)
+        };
+        let rec_s = sq(&m.decode_state(&zs, &c)?, &s)?;
+        let rec_s2 = sq(&m.decode_state(&zs2, &c)?, &s2)?;
+        let rec_a = sq(&m.decode_action(&za, &c)?, &a)?;
+        let dynamics = sq(&m.dynamics(&zs, &za)?, &zs2)?;
+        let kl_s = gs.kl_to_standard_normal()?.mean_all()?;
+        let kl_a = ga.kl_to_standard_normal()?.mean_all()?;
+        let (zs_mi, za_mi) = if cfg.mi_gradient {
+            (zs.clone(), za.clone())
+        } else {
+            (zs.detach(), za.detach())
+        };
+        let mi_s = self.mine_s.eval(&zs_mi, &c, &mut self.rng, false)?;
+        let mi_a = self.mine_a.eval(&za_mi, &c, &mut self.rng, false)?;
+        let total = ((((&rec_s + &rec_s2)? * cfg.lambda_recon)? + &rec_a)?
+            + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?;
+        let total =
+            ((total + (&dynamics * cfg.lambda_dyn)?)? + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?;
+        let total = (total + (self.model.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
+        let value = total.to_scalar::<f32>()?;
+        if !value.is_finite() {
+            return Err(LearnError::Diverged {
+                update: self.step + 1,
+                what: format!("the representation loss ({value})"),
+            });
+        }
+        // Encoders, decoders and dynamics only: T's gradients from this loss are discarded.
+        self.opt.step(&total.backward()?, None)?;
+        let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
+        let out = ReprLosses {
+            step: self.step + 1,
+            total: value as f64,
+            rec_state: scalar(&rec_s)?,
+            rec_next_state: scalar(&rec_s2)?,
+            rec_action: scalar(&rec_a)?,
+            dynamics: scalar(&dynamics)?,
+            kl_state: scalar(&kl_s)?,
+            kl_action: scalar(&kl_a)?,
+            mi_state: scalar(&mi_s.estimate)?,
+            mi_action: scalar(&mi_a.estimate)?,
+        };
+        for _ in 0..cfg.mine_steps {
+            self.mine_step()?;
+        }
+        self.step += 1;
+        Ok(out)
+    }
+
+    /// One step of T_s and T_a maximising their bounds, encoders frozen.
+    fn mine_step(&mut self) -> Result<()> {
+        let dev = self.model.device().clone();
+        let rows = self
+            .train
+            .stratified(self.model.cfg.mine_batch_per_robot, &mut self.rng);
+        let (s, a, _, c) = self.train.batch(&rows, &dev)?;
+        let zs = self.model.encode_state(&s, &c)?.sample()?.detach();
+        let za = self.model.encode_action(&a, &c)?.sample()?.detach();
+        let es = self.mine_s.eval(&zs, &c, &mut self.rng, true)?;
+        self.opt_ts.step(&es.surrogate.neg()?.backward()?, None)?;
+        let ea = self.mine_a.eval(&za, &c, &mut self.rng, true)?;
+        self.opt_ta.step(&ea.surrogate.neg()?.backward()?, None)?;
+        Ok(())
+    }
+}
