@@ -10,6 +10,7 @@ mod plot;
 mod progress;
 mod replay;
 mod train_expert;
+mod train_repr;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -62,6 +63,8 @@ enum Command {
     Evaluate(evaluate::EvaluateArgs),
     /// Expert demonstrations and representation training data (random robots in the ball B).
     Collect(collect::CollectArgs),
+    /// Train the invariant representation module on data from `collect` (resumable).
+    TrainRepr(train_repr::TrainReprArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -87,6 +90,7 @@ fn main() {
         Command::TrainExpert(a) => train_expert::run(&a),
         Command::Evaluate(a) => evaluate::run(&a),
         Command::Collect(a) => collect::run(&a),
+        Command::TrainRepr(a) => train_repr::run(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
     };
     if let Err(e) = result {

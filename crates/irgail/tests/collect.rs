@@ -112,6 +112,58 @@ fn collect_writes_demonstrations_and_representation_data() {
     // s_next of a non-final step is the next row's s.
     let od = repr.obs_dim;
     assert_eq!(&repr.s_next[..od], &repr.s[od..2 * od]);
+    // train-repr on that data, killed after a checkpoint and resumed: every step logged once.
+    let rep = root.join("repr");
+    let r = rep.to_str().unwrap().to_string();
+    let d = out.to_str().unwrap().to_string();
+    let args = [
+        "train-repr",
+        "--data",
+        &d,
+        "--out",
+        &r,
+        "--set",
+        "steps=160",
+        "--checkpoint-every",
+        "40",
+        "--quiet",
+    ];
+    let mut child = Command::new(env!("CARGO_BIN_EXE_irgail"))
+        .args(args)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    loop {
+        let meta = std::fs::read_to_string(rep.join("checkpoint.json")).unwrap_or_default();
+        let step = serde_json::from_str::<serde_json::Value>(&meta)
+            .ok()
+            .and_then(|v| v["trainer"]["step"].as_u64())
+            .unwrap_or(0);
+        if step >= 80 {
+            break;
+        }
+        assert!(start.elapsed().as_secs() < 300, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let o = irgail(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let steps: Vec<usize> = std::fs::read_to_string(rep.join("losses.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(steps, (1..=160).collect::<Vec<_>>());
+    let inv: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rep.join("invariance.json")).unwrap())
+            .unwrap();
+    assert!(
+        inv["r2_c_from_state"].as_f64().unwrap().is_finite()
+            && inv["rec_state"].as_f64().unwrap() >= 0.0
+    );
     // An expert of another family is refused.
     let o = irgail(&[
         "collect",

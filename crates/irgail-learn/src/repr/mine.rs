@@ -78,6 +78,16 @@ impl Mine {
         })
     }
 
+    /// The DV moving average (None before the first batch).
+    pub fn moving_average(&self) -> Option<f64> {
+        self.ma
+    }
+
+    /// Restores the DV moving average.
+    pub fn set_moving_average(&mut self, ma: Option<f64>) {
+        self.ma = ma;
+    }
+
     fn score(&self, z: &Tensor, c: &Tensor) -> Result<Tensor> {
         Ok(self
             .t

@@ -232,6 +232,103 @@ impl ReprTrainer {
         })
     }
 
+    /// All tensors of a checkpoint: networks (`model.*`, `mine_s.*`, `mine_a.*`) and the three
+    /// optimisers' moments (`opt.*`, `opt_ts.*`, `opt_ta.*`).
+    pub fn tensors(&self) -> Result<Vec<(String, Tensor)>> {
+        let mut out = Vec::new();
+        for (prefix, vars) in [
+            ("model", &self.model.vars),
+            ("mine_s", &self.mine_s.vars),
+            ("mine_a", &self.mine_a.vars),
+        ] {
+            for (k, v) in named_vars(vars) {
+                out.push((format!("{prefix}.{k}"), v.as_tensor().clone()));
+            }
+        }
+        for (prefix, opt) in [
+            ("opt", &self.opt),
+            ("opt_ts", &self.opt_ts),
+            ("opt_ta", &self.opt_ta),
+        ] {
+            out.extend(
+                opt.state()?
+                    .into_iter()
+                    .map(|(k, t)| (format!("{prefix}.{k}"), t)),
+            );
+        }
+        Ok(out)
+    }
+
+    /// Everything else a resumed run needs, as JSON.
+    pub fn state_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "cfg": self.model.cfg,
+            "dims": self.model.dims,
+            "norm": [self.model.norm.0, self.model.norm.1, self.model.norm.2],
+            "step": self.step,
+            "adam_steps": [self.opt.step, self.opt_ts.step, self.opt_ta.step],
+            "mine_ma": [self.mine_s.moving_average(), self.mine_a.moving_average()],
+            "rng": self.rng,
+        })
+    }
+
+    /// Restores a checkpoint written from [`ReprTrainer::tensors`] and [`ReprTrainer::state_json`]
+    /// onto a trainer built on the same data and settings.
+    pub fn restore(
+        &mut self,
+        tensors: &std::collections::HashMap<String, Tensor>,
+        state: &serde_json::Value,
+    ) -> Result<()> {
+        let bad = |why: String| LearnError::Checkpoint {
+            path: "(representation checkpoint)".into(),
+            why,
+        };
+        for (prefix, vars) in [
+            ("model", &self.model.vars),
+            ("mine_s", &self.mine_s.vars),
+            ("mine_a", &self.mine_a.vars),
+        ] {
+            for (k, v) in named_vars(vars) {
+                let key = format!("{prefix}.{k}");
+                let t = tensors
+                    .get(&key)
+                    .ok_or_else(|| bad(format!("missing tensor '{key}'")))?;
+                if t.dims() != v.as_tensor().dims() {
+                    return Err(bad(format!(
+                        "tensor '{key}' has shape {:?}, expected {:?}",
+                        t.dims(),
+                        v.as_tensor().dims()
+                    )));
+                }
+                v.set(t)?;
+            }
+        }
+        let steps: Vec<usize> = serde_json::from_value(state["adam_steps"].clone())
+            .map_err(|e| bad(format!("adam_steps: {e}")))?;
+        for ((prefix, opt), step) in [
+            ("opt", &mut self.opt),
+            ("opt_ts", &mut self.opt_ts),
+            ("opt_ta", &mut self.opt_ta),
+        ]
+        .into_iter()
+        .zip(steps)
+        {
+            opt.restore(step, |k| tensors.get(&format!("{prefix}.{k}")).cloned())
+                .map_err(bad)?;
+        }
+        let ma: Vec<Option<f64>> = serde_json::from_value(state["mine_ma"].clone())
+            .map_err(|e| bad(format!("mine_ma: {e}")))?;
+        self.mine_s
+            .set_moving_average(ma.first().copied().flatten());
+        self.mine_a.set_moving_average(ma.get(1).copied().flatten());
+        self.rng =
+            serde_json::from_value(state["rng"].clone()).map_err(|e| bad(format!("rng: {e}")))?;
+        self.step = state["step"]
+            .as_u64()
+            .ok_or_else(|| bad("no step".into()))? as usize;
+        Ok(())
+    }
+
     /// One encoder/decoder/dynamics step followed by the MINE steps.
     pub fn step(&mut self) -> Result<ReprLosses> {
         let cfg = self.model.cfg.clone();
@@ -267,6 +364,7 @@ impl ReprTrainer {
             ((total + (&dynamics * cfg.lambda_dyn)?)? + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?;
         let total = (total + (self.model.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
         let value = total.to_scalar::<f32>()?;
+        let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
         if !value.is_finite() {
             return Err(LearnError::Diverged {
                 update: self.step + 1,
@@ -275,10 +373,16 @@ impl ReprTrainer {
         }
         // Encoders, decoders and dynamics only: T's gradients from this loss are discarded.
         self.opt.step(&total.backward()?, None)?;
-        let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
+        // Report the loss with MINE's estimates in place of its surrogates (which, for DV, are
+        // offset by about −1 each and only there for their gradient).
+        let reported = value as f64
+            + cfg.lambda_disent
+                * (scalar(&mi_s.estimate)? + scalar(&mi_a.estimate)?
+                    - scalar(&mi_s.surrogate)?
+                    - scalar(&mi_a.surrogate)?);
         let out = ReprLosses {
             step: self.step + 1,
-            total: value as f64,
+            total: reported,
             rec_state: scalar(&rec_s)?,
             rec_next_state: scalar(&rec_s2)?,
             rec_action: scalar(&rec_a)?,

@@ -1,0 +1,185 @@
+//! `irgail train-repr`: the invariant representation module on a dataset from `irgail collect`.
+//!
+//! The output directory holds `losses.csv` (every step: total loss, each term, both MI
+//! estimates), `checkpoint.{safetensors,json}` (every `--checkpoint-every` steps, atomically;
+//! restarted with the same options a killed run resumes from it, the CSV cut back to its step),
+//! and at the end `repr.{safetensors,json}` and `invariance.json` (the held-out report).
+use crate::expert::code_version;
+use anyhow::{bail, Context, Result};
+use candle_core::Device;
+use irgail_core::dataset;
+use irgail_learn::repr::probe::report;
+use irgail_learn::repr::{ReprConfig, ReprTrainer};
+use irgail_robots::Family;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Options of `irgail train-repr`.
+#[derive(clap::Args)]
+pub struct TrainReprArgs {
+    /// A directory from `irgail collect` (its repr.safetensors is used).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Settings, `field=value` (repeatable), e.g. --set steps=2000 --set lambda_dyn=0.
+    #[arg(long = "set")]
+    pub sets: Vec<String>,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Steps between checkpoints.
+    #[arg(long, default_value_t = 500)]
+    pub checkpoint_every: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn config(sets: &[String]) -> Result<ReprConfig> {
+    let mut table = toml::Value::try_from(ReprConfig::default())?;
+    for s in sets {
+        let (k, v) = s
+            .split_once('=')
+            .with_context(|| format!("--set {s}: expected field=value"))?;
+        let parsed: toml::Value = toml::from_str(&format!("x = {v}"))
+            .or_else(|_| toml::from_str(&format!("x = \"{v}\"")))
+            .with_context(|| format!("--set {s}"))?;
+        let t = table.as_table_mut().expect("a table");
+        if !t.contains_key(k.trim()) {
+            bail!(
+                "--set {s}: unknown field '{}'; fields: {}",
+                k.trim(),
+                t.keys().cloned().collect::<Vec<_>>().join(", ")
+            );
+        }
+        t.insert(k.trim().to_string(), parsed["x"].clone());
+    }
+    let cfg: ReprConfig = table
+        .try_into()
+        .context("invalid representation settings")?;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+const HEADER: &str =
+    "step,total,rec_state,rec_next_state,rec_action,dynamics,kl_state,kl_action,mi_state,mi_action";
+
+pub fn run(args: &TrainReprArgs) -> Result<()> {
+    let cfg = config(&args.sets)?;
+    let path = args.data.join("repr.safetensors");
+    let (data, header) = dataset::load(&path)?;
+    let family: Family = header.family.parse()?;
+    if header.config_names.len() != family.params().len() {
+        bail!(
+            "{}: {} configuration columns, robot '{family}' has {}",
+            path.display(),
+            header.config_names.len(),
+            family.params().len()
+        );
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let mut tr = ReprTrainer::new(cfg.clone(), &data, args.seed, &Device::Cpu)?;
+    let log_path = args.out.join("losses.csv");
+    let run = serde_json::json!({ "data": path.display().to_string(), "family": family.name(), "obs_mode": header.obs_mode, "seed": args.seed, "code_version": code_version() });
+    if args.out.join("checkpoint.json").exists() {
+        let (tensors, meta) =
+            irgail_learn::checkpoint::load(&args.out, "checkpoint", &Device::Cpu)?;
+        if meta["run"]["data"] != run["data"]
+            || meta["run"]["seed"] != run["seed"]
+            || meta["trainer"]["cfg"] != serde_json::to_value(&cfg)?
+        {
+            bail!(
+                "{} holds a different run; use another --out or the same options",
+                args.out.display()
+            );
+        }
+        tr.restore(&tensors, &meta["trainer"])?;
+        let text = std::fs::read_to_string(&log_path).unwrap_or_default();
+        let kept: Vec<&str> = text
+            .lines()
+            .skip(1)
+            .filter(|l| {
+                l.split(',')
+                    .next()
+                    .and_then(|s| s.parse::<usize>().ok())
+                    .is_some_and(|s| s <= tr.step)
+            })
+            .collect();
+        irgail_learn::checkpoint::write_atomic(
+            &log_path,
+            format!(
+                "{HEADER}\n{}",
+                kept.iter().map(|l| format!("{l}\n")).collect::<String>()
+            )
+            .as_bytes(),
+        )?;
+        eprintln!("resuming {} at step {}", args.out.display(), tr.step);
+    } else {
+        std::fs::write(&log_path, format!("{HEADER}\n"))?;
+    }
+    let save = |tr: &ReprTrainer, stem: &str| -> Result<()> {
+        let meta = serde_json::json!({ "run": run, "trainer": tr.state_json() });
+        irgail_learn::checkpoint::save(&args.out, stem, &tr.tensors()?, meta)?;
+        Ok(())
+    };
+    let bar = crate::progress::bar(cfg.steps as u64, args.quiet);
+    bar.set_position(tr.step as u64);
+    let mut log = std::fs::OpenOptions::new().append(true).open(&log_path)?;
+    while tr.step < cfg.steps {
+        let l = match tr.step() {
+            Ok(l) => l,
+            Err(e @ irgail_learn::LearnError::Diverged { .. }) => {
+                bar.abandon();
+                bail!("{e} ({}/checkpoint.*)", args.out.display());
+            }
+            Err(e) => return Err(e.into()),
+        };
+        writeln!(
+            log,
+            "{},{},{},{},{},{},{},{},{},{}",
+            l.step,
+            l.total,
+            l.rec_state,
+            l.rec_next_state,
+            l.rec_action,
+            l.dynamics,
+            l.kl_state,
+            l.kl_action,
+            l.mi_state,
+            l.mi_action
+        )?;
+        bar.set_position(l.step as u64);
+        if l.step % 50 == 0 {
+            bar.set_message(format!(
+                "rec {:.3}  dyn {:.3}  I(z_s;c) {:.3}",
+                l.rec_state, l.dynamics, l.mi_state
+            ));
+        }
+        if l.step % args.checkpoint_every == 0 {
+            log.flush()?;
+            save(&tr, "checkpoint")?;
+        }
+    }
+    bar.finish();
+    log.flush()?;
+    save(&tr, "checkpoint")?;
+    save(&tr, "repr")?;
+    let rep = report(&tr, args.seed + 17)?;
+    let text = serde_json::to_string_pretty(&rep)?;
+    irgail_learn::checkpoint::write_atomic(&args.out.join("invariance.json"), text.as_bytes())?;
+    println!(
+        "invariance report (held-out, {} transitions):",
+        rep.holdout_transitions
+    );
+    println!(
+        "  reconstruction: state {:.4}, action {:.4}; latent dynamics {:.4}",
+        rep.rec_state, rep.rec_action, rep.dynamics
+    );
+    println!(
+        "  probe R² for c: from z_s {:.3} (raw states {:.3}); from z_a {:.3} (raw actions {:.3})",
+        rep.r2_c_from_z_state, rep.r2_c_from_state, rep.r2_c_from_z_action, rep.r2_c_from_action
+    );
+    Ok(())
+}
