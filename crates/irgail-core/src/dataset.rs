@@ -178,10 +178,25 @@ impl Transitions {
     }
 }
 
-struct Raw {
-    dtype: safetensors::Dtype,
-    shape: Vec<usize>,
-    data: Vec<u8>,
+/// A tensor as `safetensors` writes it: dtype, shape and little-endian bytes.
+pub struct Raw {
+    /// Element type.
+    pub dtype: safetensors::Dtype,
+    /// Shape.
+    pub shape: Vec<usize>,
+    /// Little-endian bytes.
+    pub data: Vec<u8>,
+}
+
+impl Raw {
+    /// An f32 tensor.
+    pub fn f32(v: &[f32], shape: Vec<usize>) -> Self {
+        Raw {
+            dtype: safetensors::Dtype::F32,
+            shape,
+            data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    }
 }
 
 impl safetensors::View for &Raw {
@@ -199,23 +214,15 @@ impl safetensors::View for &Raw {
     }
 }
 
-fn f32s(v: &[f32], shape: Vec<usize>) -> Raw {
-    Raw {
-        dtype: safetensors::Dtype::F32,
-        shape,
-        data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-    }
-}
-
 /// Writes `t` and `header` to `path` atomically (temp file + rename).
 pub fn save(path: &Path, t: &Transitions, header: &DatasetHeader) -> Result<(), DatasetError> {
     let n = t.len();
     let tensors: Vec<(&str, Raw)> = vec![
-        ("s", f32s(&t.s, vec![n, t.obs_dim])),
-        ("a", f32s(&t.a, vec![n, t.act_dim])),
-        ("s_next", f32s(&t.s_next, vec![n, t.obs_dim])),
-        ("c", f32s(&t.c, vec![n, t.cfg_dim])),
-        ("reward", f32s(&t.reward, vec![n])),
+        ("s", Raw::f32(&t.s, vec![n, t.obs_dim])),
+        ("a", Raw::f32(&t.a, vec![n, t.act_dim])),
+        ("s_next", Raw::f32(&t.s_next, vec![n, t.obs_dim])),
+        ("c", Raw::f32(&t.c, vec![n, t.cfg_dim])),
+        ("reward", Raw::f32(&t.reward, vec![n])),
         (
             "terminated",
             Raw {

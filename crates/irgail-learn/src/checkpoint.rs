@@ -5,6 +5,7 @@
 //! file's size, so a truncated or mismatched pair is rejected when loading.
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor};
+use irgail_core::dataset::Raw;
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -43,17 +44,21 @@ pub fn paths(dir: &Path, stem: &str) -> (PathBuf, PathBuf) {
 pub fn save(dir: &Path, stem: &str, tensors: &[(String, Tensor)], mut meta: Value) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(io(format!("cannot create {}", dir.display())))?;
     let (wpath, mpath) = paths(dir, stem);
-    let map: HashMap<String, Tensor> = tensors.iter().cloned().collect();
-    let bytes = safetensors::tensor::serialize(
-        map.iter()
-            .map(|(k, t)| Ok((k.clone(), TensorView::new(t)?)))
-            .collect::<Result<Vec<_>>>()?,
-        None,
-    )
-    .map_err(|e| LearnError::Checkpoint {
-        path: wpath.display().to_string(),
-        why: e.to_string(),
-    })?;
+    let views = tensors
+        .iter()
+        .map(|(k, t)| {
+            let v = t
+                .to_dtype(candle_core::DType::F32)?
+                .flatten_all()?
+                .to_vec1::<f32>()?;
+            Ok((k.clone(), Raw::f32(&v, t.dims().to_vec())))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let bytes = safetensors::tensor::serialize(views.iter().map(|(k, r)| (k.clone(), r)), None)
+        .map_err(|e| LearnError::Checkpoint {
+            path: wpath.display().to_string(),
+            why: e.to_string(),
+        })?;
     write_atomic(&wpath, &bytes)?;
     meta["weights_bytes"] = Value::from(bytes.len());
     let text = serde_json::to_string_pretty(&meta).expect("JSON serialises");
@@ -86,40 +91,6 @@ pub fn load(dir: &Path, stem: &str, device: &Device) -> Result<(HashMap<String, 
     let tensors = candle_core::safetensors::load_buffer(&bytes, device)
         .map_err(|e| bad(&wpath, format!("not a valid safetensors file: {e}")))?;
     Ok((tensors, meta))
-}
-
-/// A borrowed view of a CPU f32 tensor for `safetensors::serialize`.
-struct TensorView {
-    shape: Vec<usize>,
-    data: Vec<u8>,
-}
-
-impl TensorView {
-    fn new(t: &Tensor) -> Result<Self> {
-        let v = t
-            .to_dtype(candle_core::DType::F32)?
-            .flatten_all()?
-            .to_vec1::<f32>()?;
-        Ok(Self {
-            shape: t.dims().to_vec(),
-            data: v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        })
-    }
-}
-
-impl safetensors::View for TensorView {
-    fn dtype(&self) -> safetensors::Dtype {
-        safetensors::Dtype::F32
-    }
-    fn shape(&self) -> &[usize] {
-        &self.shape
-    }
-    fn data(&self) -> std::borrow::Cow<'_, [u8]> {
-        std::borrow::Cow::Borrowed(&self.data)
-    }
-    fn data_len(&self) -> usize {
-        self.data.len()
-    }
 }
 
 #[cfg(test)]

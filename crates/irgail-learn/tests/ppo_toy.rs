@@ -27,31 +27,23 @@ fn learner(seed: u64, steps: u64) -> Ppo<PointMass> {
 fn ppo_learns_to_hold_the_point_mass() {
     let mut ppo = learner(1, 60_000);
     let mut env = PointMass::new(50);
-    let before = evaluate(
-        &ppo.policy,
-        Some(&ppo.state.obs_norm),
-        &mut env,
-        20,
-        100,
-        true,
-    )
-    .unwrap()
-    .return_mean_std()
-    .0;
+    let mut score = |ppo: &Ppo<PointMass>| {
+        let r = evaluate(
+            &ppo.policy,
+            Some(&ppo.state.obs_norm),
+            &mut env,
+            20,
+            100,
+            true,
+        )
+        .unwrap();
+        r.return_mean_std().0
+    };
+    let before = score(&ppo);
     while !ppo.finished() {
         ppo.train_iteration().unwrap();
     }
-    let after = evaluate(
-        &ppo.policy,
-        Some(&ppo.state.obs_norm),
-        &mut env,
-        20,
-        100,
-        true,
-    )
-    .unwrap()
-    .return_mean_std()
-    .0;
+    let after = score(&ppo);
     assert!(
         after > 35.0,
         "deterministic return {after} (before training {before})"
