@@ -9,6 +9,9 @@ use candle_core::{backprop::GradStore, Tensor, Var};
 /// tensor operations per variable: for PPO's small networks that is most of an update's cost.
 pub struct Adam {
     vars: Vec<(String, Var)>,
+    /// The parameters' values, kept here so that a step needs no copy out of the tensors. Only
+    /// this optimiser may change the variables (or `restore` must be called after a change).
+    params: Vec<Vec<f32>>,
     m: Vec<Vec<f32>>,
     v: Vec<Vec<f32>>,
     /// Steps taken (for bias correction).
@@ -28,7 +31,9 @@ impl Adam {
             .iter()
             .map(|(_, v)| vec![0.0; v.as_tensor().elem_count()])
             .collect();
+        let params = read_params(&vars)?;
         Ok(Self {
+            params,
             v: m.clone(),
             m,
             vars,
@@ -75,8 +80,7 @@ impl Adam {
         for (i, g) in gs.iter().enumerate() {
             let Some(g) = g else { continue };
             let var = &self.vars[i].1;
-            let mut p = var.as_tensor().flatten_all()?.to_vec1::<f32>()?;
-            let (m, v) = (&mut self.m[i], &mut self.v[i]);
+            let (p, m, v) = (&mut self.params[i], &mut self.m[i], &mut self.v[i]);
             for k in 0..p.len() {
                 let gk = g[k] * scale;
                 m[k] = b1 * m[k] + (1.0 - b1) * gk;
@@ -84,7 +88,7 @@ impl Adam {
                 p[k] -= step_size * m[k] / (v[k].sqrt() * inv_sqrt_c2 + eps);
             }
             var.set(&Tensor::from_vec(
-                p,
+                p.clone(),
                 var.as_tensor().shape(),
                 var.as_tensor().device(),
             )?)?;
@@ -133,8 +137,16 @@ impl Adam {
             }
         }
         self.step = step;
+        // The variables were (re)loaded: take their values.
+        self.params = read_params(&self.vars).map_err(|e| e.to_string())?;
         Ok(())
     }
+}
+
+fn read_params(vars: &[(String, Var)]) -> Result<Vec<Vec<f32>>> {
+    vars.iter()
+        .map(|(_, v)| Ok(v.as_tensor().flatten_all()?.to_vec1::<f32>()?))
+        .collect()
 }
 
 fn norm(gs: &[Option<Vec<f32>>]) -> f64 {
