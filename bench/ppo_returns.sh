@@ -56,17 +56,4 @@ export runs out steps commit bin
 } | xargs -P "$jobs" -L 1 bash -c 'one "$@"' _
 
 echo
-echo "| robot | preset | seeds | train return (mean ± std over seeds) | deterministic eval (mean ± std over seeds) |"
-echo "|---|---|---|---|---|"
-python3 - "$out" "$steps" <<'PY'
-import csv, statistics, sys
-rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["steps"] == sys.argv[2]]
-keys = sorted({(r["robot"], r["preset"]) for r in rows})
-for robot, preset in keys:
-    rs = [r for r in rows if (r["robot"], r["preset"]) == (robot, preset)]
-    tr = [float(r["train_return"]) for r in rs]
-    ev = [float(r["eval_return_mean"]) for r in rs]
-    sd = lambda x: statistics.pstdev(x) if len(x) > 1 else 0.0
-    name = "default" if preset == "default" else "tuned"
-    print(f"| {robot} | {name} | {len(rs)} | {statistics.mean(tr):.1f} ± {sd(tr):.1f} | {statistics.mean(ev):.1f} ± {sd(ev):.1f} |")
-PY
+python3 "$root/bench/summarize_returns.py" "$out" "$steps"
