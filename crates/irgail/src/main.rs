@@ -77,6 +77,12 @@ enum BenchCommand {
 }
 
 fn main() {
+    // Exit quietly when stdout is closed early (e.g. `irgail robots | head`), like other CLIs.
+    #[cfg(unix)]
+    // SAFETY: restoring the default SIGPIPE disposition at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     irgail_learn::single_threaded_numerics();
     let cli = Cli::parse();
     let result = match cli
