@@ -81,11 +81,17 @@ impl Adam {
             let Some(g) = g else { continue };
             let var = &self.vars[i].1;
             let (p, m, v) = (&mut self.params[i], &mut self.m[i], &mut self.v[i]);
-            for k in 0..p.len() {
-                let gk = g[k] * scale;
-                m[k] = b1 * m[k] + (1.0 - b1) * gk;
-                v[k] = b2 * v[k] + (1.0 - b2) * gk * gk;
-                p[k] -= step_size * m[k] / (v[k].sqrt() * inv_sqrt_c2 + eps);
+            // Zipped iterators (no bounds checks) let the compiler vectorise this loop.
+            for (((pk, mk), vk), &gk) in p
+                .iter_mut()
+                .zip(m.iter_mut())
+                .zip(v.iter_mut())
+                .zip(g.iter())
+            {
+                let gk = gk * scale;
+                *mk = b1 * *mk + (1.0 - b1) * gk;
+                *vk = b2 * *vk + (1.0 - b2) * gk * gk;
+                *pk -= step_size * *mk / (vk.sqrt() * inv_sqrt_c2 + eps);
             }
             var.set(&Tensor::from_vec(
                 p.clone(),
