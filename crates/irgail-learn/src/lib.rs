@@ -22,8 +22,8 @@ pub use error::{LearnError, Result};
 
 /// Makes candle's CPU kernels single-threaded unless the user chose otherwise.
 ///
-/// The networks here are small (64-64 MLPs): a batch-1 forward takes ~6.5 µs on one thread and
-/// ~100 µs with candle's default multi-threaded matmul, whose thread wake-ups dominate. The
+/// The networks here are small (64-64 MLPs): a batch-1 forward was measured (in issue #3) at
+/// ~6.5 µs on one thread and ~100 µs with candle's default multi-threaded matmul. The
 /// physics gets the cores instead (the vectorised env's threads). Call it before the first
 /// tensor operation; it only sets `RAYON_NUM_THREADS`/`CANDLE_NUM_THREADS` when they are unset.
 pub fn single_threaded_numerics() {

@@ -30,15 +30,7 @@ impl Default for DemoArgs {
     }
 }
 
-/// (mean, std) of a sample.
-pub fn mean_std(x: &[f64]) -> (f64, f64) {
-    let n = x.len().max(1) as f64;
-    let m = x.iter().sum::<f64>() / n;
-    (
-        m,
-        (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n).sqrt(),
-    )
-}
+pub use irgail_learn::ppo::eval::mean_std;
 
 /// Per-instance episode (returns, lengths) of a uniform random policy, `episodes` each.
 fn random_rollouts(configs: &[RobotConfig], args: &DemoArgs) -> Result<Vec<(Vec<f64>, Vec<f64>)>> {

@@ -26,7 +26,8 @@ impl EvalResult {
     }
 }
 
-fn mean_std(x: &[f64]) -> (f64, f64) {
+/// (mean, population std) of a sample.
+pub fn mean_std(x: &[f64]) -> (f64, f64) {
     let n = x.len().max(1) as f64;
     let m = x.iter().sum::<f64>() / n;
     (
