@@ -35,3 +35,4 @@ pub fn single_threaded_numerics() {
         }
     }
 }
+pub mod imitation;

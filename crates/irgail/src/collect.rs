@@ -7,6 +7,8 @@
 //!   expert's mean action (deterministic), reset seeds `seed + k`;
 //! - random data: `--random-robots` (16) robots drawn from B (`irgail_robots::sampling`), each
 //!   rolled out for `--random-steps` (4000) steps of uniform random actions with auto-reset;
+//! - TPIL's negatives: `--negative-steps` (2000) random-policy steps on each expert's robot,
+//!   in `negatives.safetensors` (robot id = expert index, as in the demonstrations);
 //! - expert data mixed into the representation set: `--expert-repr-steps` (2000) steps per expert
 //!   with its stochastic policy. A random policy falls within ~6 (pendulums) to ~20 (Hopper,
 //!   Walker2d) steps and never runs or swims at speed (Swimmer, HalfCheetah), so every family
@@ -47,6 +49,9 @@ pub struct CollectArgs {
     /// Expert steps per expert mixed into the representation data.
     #[arg(long, default_value_t = 2000)]
     pub expert_repr_steps: usize,
+    /// Random-policy steps on each expert's robot, for TPIL's negatives (negatives.safetensors).
+    #[arg(long, default_value_t = 2000)]
+    pub negative_steps: usize,
     /// Seed of sampling, resets and actions.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -223,6 +228,38 @@ pub fn run(args: &CollectArgs) -> Result<()> {
         &demos,
         &header(args.robot, args.obs, sources, "expert demonstrations"),
     )?;
+
+    // TPIL's negatives: random-policy rollouts on the experts' own robots (robot id = expert).
+    if args.negative_steps > 0 {
+        let mut neg = Transitions::new(od, ad, cfg_dim);
+        let mut sources = Vec::new();
+        let mut next_episode = 0;
+        for (i, e) in experts.iter().enumerate() {
+            let mut env = RobotEnv::new(&e.run.robot, args.obs)?;
+            let seed = args.seed + 90_000 + 1000 * i as u64;
+            rollout(
+                &mut env,
+                &Actor::Random,
+                usize::MAX,
+                args.negative_steps,
+                seed,
+                i as u32,
+                &mut next_episode,
+                &mut neg,
+            )?;
+            sources.push(source(&e.run.robot, None, seed));
+        }
+        dataset::save(
+            &args.out.join("negatives.safetensors"),
+            &neg,
+            &header(
+                args.robot,
+                args.obs,
+                sources,
+                "random-policy rollouts on the expert robots (TPIL negatives)",
+            ),
+        )?;
+    }
 
     // Representation data: random rollouts on robots from B, then expert rollouts.
     let ball = Ball::default_for(args.robot);

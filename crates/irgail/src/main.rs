@@ -1,14 +1,18 @@
 //! `irgail`: cross-domain robot imitation with invariant representations.
 //!
-//! Run without arguments for the built-in default job; `irgail --help` lists the commands.
+//! Run without arguments for the built-in default job (the smoke experiment on
+//! inverted_pendulum with keypoint observations, 3 seeds); `irgail --help` lists the commands.
 mod bench_env;
 mod collect;
 mod demo;
 mod evaluate;
+mod experiment;
 mod expert;
+mod imitate;
 mod plot;
 mod progress;
 mod replay;
+mod table;
 mod train_expert;
 mod train_repr;
 
@@ -65,6 +69,13 @@ enum Command {
     Collect(collect::CollectArgs),
     /// Train the invariant representation module on data from `collect` (resumable).
     TrainRepr(train_repr::TrainReprArgs),
+    /// Imitate other robots' demonstrations on a target robot: GAIL, TPIL or IR-GAIL (resumable).
+    Imitate(imitate::ImitateArgs),
+    /// The paper's protocol end to end: experts, data, representations, every algorithm on
+    /// interpolation and extrapolation targets, the table (resumable, cached per stage).
+    Experiment(experiment::ExperimentArgs),
+    /// Print experiments' results in the layout of the paper's Table 1 (Markdown and LaTeX).
+    Table(table::TableArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -87,7 +98,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli
         .command
-        .unwrap_or(Command::Demo(demo::DemoArgs::default()))
+        .unwrap_or(Command::Experiment(experiment::ExperimentArgs::default()))
     {
         Command::Demo(a) => demo::run(&a),
         Command::Robots => list_robots(),
@@ -97,6 +108,9 @@ fn main() {
         Command::Evaluate(a) => evaluate::run(&a),
         Command::Collect(a) => collect::run(&a),
         Command::TrainRepr(a) => train_repr::run(&a),
+        Command::Imitate(a) => imitate::run(&a),
+        Command::Experiment(a) => experiment::main(&a),
+        Command::Table(a) => table::run(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
     };
     if let Err(e) = result {

@@ -116,6 +116,12 @@ fn save(dir: &Path, stem: &str, ppo: &Ppo<RobotEnv>, run: &RunInfo) -> Result<()
 }
 
 pub fn run(args: &TrainExpertArgs) -> Result<()> {
+    train(args, None)
+}
+
+/// Trains (or resumes) the run of `args`; `parent` (an experiment's overall bar) is advanced by
+/// the environment steps taken.
+pub fn train(args: &TrainExpertArgs, parent: Option<&indicatif::ProgressBar>) -> Result<()> {
     let config = args.robot.robot_config()?;
     let cfg = ppo_config(&args.preset, args.ppo_config.as_deref(), &args.sets)?;
     std::fs::create_dir_all(&args.out)
@@ -183,6 +189,9 @@ pub fn run(args: &TrainExpertArgs) -> Result<()> {
         args.quiet,
     );
     bar.set_position(ppo.state.global_step);
+    if let Some(p) = parent {
+        p.inc(ppo.state.global_step);
+    }
     let mut log = std::fs::OpenOptions::new().append(true).open(&log_path)?;
     while !ppo.finished() {
         let stats = match ppo.train_iteration() {
@@ -194,6 +203,9 @@ pub fn run(args: &TrainExpertArgs) -> Result<()> {
             Err(e) => return Err(e.into()),
         };
         writeln!(log, "{}", csv_row(&stats))?;
+        if let Some(p) = parent {
+            p.inc(stats.global_step - bar.position());
+        }
         bar.set_position(stats.global_step);
         bar.set_message(format!(
             "return {:.1}  {:.0} steps/s",
@@ -210,7 +222,11 @@ pub fn run(args: &TrainExpertArgs) -> Result<()> {
             }
         }
     }
-    bar.finish();
+    if parent.is_some() {
+        bar.finish_and_clear();
+    } else {
+        bar.finish();
+    }
     save(&args.out, "policy", &ppo, &run)?;
     crate::plot::learning_curve(
         &log_path,

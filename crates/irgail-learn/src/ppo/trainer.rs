@@ -317,7 +317,13 @@ impl<E: Env> Ppo<E> {
 
     /// The rewards PPO trains on for an expert: the environment's, scaled if configured.
     pub fn training_rewards(&mut self, r: &Rollout) -> Vec<f64> {
-        let mut out = r.rewards.clone();
+        self.scale_rewards(r.rewards.clone(), r)
+    }
+
+    /// Per-transition `rewards` (`[T, N]`, e.g. an imitation reward) scaled by the running std
+    /// of the discounted return if configured; `r` gives the episode ends.
+    pub fn scale_rewards(&mut self, rewards: Vec<f64>, r: &Rollout) -> Vec<f64> {
+        let mut out = rewards;
         if self.state.cfg.norm_reward {
             let n = r.num_envs;
             for (rew, ends) in out.chunks_mut(n).zip(r.ends.chunks(n)) {

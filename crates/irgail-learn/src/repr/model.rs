@@ -178,6 +178,42 @@ impl ReprModel {
         })
     }
 
+    /// The trained networks of a checkpoint written by `ReprTrainer` (`tensors` with
+    /// `model.*` names, `state` its `state_json()`), frozen for use.
+    pub fn from_checkpoint(
+        tensors: &std::collections::HashMap<String, Tensor>,
+        state: &serde_json::Value,
+        device: &Device,
+    ) -> Result<Self> {
+        let bad = |why: String| LearnError::Checkpoint {
+            path: "(representation checkpoint)".into(),
+            why,
+        };
+        let cfg: ReprConfig =
+            serde_json::from_value(state["cfg"].clone()).map_err(|e| bad(format!("cfg: {e}")))?;
+        let dims: (usize, usize, usize) =
+            serde_json::from_value(state["dims"].clone()).map_err(|e| bad(format!("dims: {e}")))?;
+        let norm: (Standardizer, Standardizer, Standardizer) =
+            serde_json::from_value(state["norm"].clone()).map_err(|e| bad(format!("norm: {e}")))?;
+        let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(0);
+        let me = Self::new(cfg, dims, norm, &mut rng, device)?;
+        for (k, v) in me.vars.data().lock().expect("var map lock").iter() {
+            let key = format!("model.{k}");
+            let t = tensors
+                .get(&key)
+                .ok_or_else(|| bad(format!("missing tensor '{key}'")))?;
+            if t.dims() != v.as_tensor().dims() {
+                return Err(bad(format!(
+                    "tensor '{key}' has shape {:?}, expected {:?}",
+                    t.dims(),
+                    v.as_tensor().dims()
+                )));
+            }
+            v.set(t)?;
+        }
+        Ok(me)
+    }
+
     /// The device.
     pub fn device(&self) -> &Device {
         &self.device

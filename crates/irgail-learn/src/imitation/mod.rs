@@ -1,0 +1,84 @@
+//! Adversarial imitation with a PPO learner: GAIL (raw (s, a)), IR-GAIL (encoded (z_s, z_a) from
+//! a frozen representation module) and TPIL (domain-confused features), all through one
+//! discriminator implementation ([`disc`]) and one training loop ([`trainer`]).
+pub mod disc;
+pub mod features;
+pub mod trainer;
+
+pub use disc::{DiscStats, Discriminator};
+pub use features::Featurizer;
+pub use trainer::{ExpertData, Imitator, ImitatorState};
+
+use crate::{LearnError, Result};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the discriminator (the same for every algorithm in a comparison).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscConfig {
+    /// Hidden sizes, ReLU (authors' example code: 100-100).
+    pub hidden: Vec<usize>,
+    /// Adam learning rate (authors: 3e-4).
+    pub learning_rate: f64,
+    /// Discriminator steps per PPO iteration (authors: 10).
+    pub updates: usize,
+    /// Expert rows and agent rows per step, each (authors: 64).
+    pub batch_size: usize,
+    /// Standardise inputs by running statistics (choice: yes; method_notes §5).
+    pub normalize_inputs: bool,
+    /// TPIL: weight of the domain cross-entropy (TPIL paper: 0.2).
+    pub domain_weight: f64,
+    /// TPIL: the gradient reversal layer's scale (choice: 1; with `domain_weight` 0.2 the
+    /// features receive −0.2 × the domain gradient, the TPIL paper's λ).
+    pub grl_scale: f64,
+}
+
+impl Default for DiscConfig {
+    fn default() -> Self {
+        Self {
+            hidden: vec![100, 100],
+            learning_rate: 3e-4,
+            updates: 10,
+            batch_size: 64,
+            normalize_inputs: true,
+            domain_weight: 0.2,
+            grl_scale: 1.0,
+        }
+    }
+}
+
+impl DiscConfig {
+    /// Checks every value.
+    pub fn validate(&self) -> Result<()> {
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return Err(LearnError::config(
+                "disc.hidden",
+                format!("{:?}", self.hidden),
+                "one or more positive layer sizes",
+            ));
+        }
+        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
+            return Err(LearnError::config(
+                "disc.learning_rate",
+                self.learning_rate,
+                "a positive number",
+            ));
+        }
+        if self.batch_size < 2 {
+            return Err(LearnError::config(
+                "disc.batch_size",
+                self.batch_size,
+                "at least 2",
+            ));
+        }
+        for (f, v) in [
+            ("disc.domain_weight", self.domain_weight),
+            ("disc.grl_scale", self.grl_scale),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(LearnError::config(f, v, "a number ≥ 0"));
+            }
+        }
+        Ok(())
+    }
+}

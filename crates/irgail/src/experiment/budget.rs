@@ -1,0 +1,136 @@
+//! What each budget spends, per family, and the per-family choices the paper leaves open.
+//!
+//! Every number here is a choice (the paper gives no budgets); all algorithms of one
+//! experiment get the same learner, discriminator and steps.
+use irgail_robots::Family;
+use serde::{Deserialize, Serialize};
+
+/// How much an experiment spends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Budget {
+    /// Minutes on 2 cores: the whole chain with tiny budgets (pipeline check, README default).
+    Smoke,
+    /// About an hour per family on 2 cores: usable experts, short imitation.
+    Small,
+    /// The paper's scale (hours to days on 2 cores).
+    Paper,
+}
+
+impl std::fmt::Display for Budget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Budget::Smoke => "smoke",
+            Budget::Small => "small",
+            Budget::Paper => "paper",
+        })
+    }
+}
+
+/// The numbers of one experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Expert instances sampled in B (paper: 4).
+    pub experts: usize,
+    /// PPO steps per expert.
+    pub expert_steps: u64,
+    /// PPO preset of experts and of every imitation learner.
+    pub preset: String,
+    /// Demonstration episodes in total (paper: 32).
+    pub trajectories: usize,
+    /// Robots in B with random rollouts for the representation (paper: 16).
+    pub random_robots: usize,
+    /// Random steps per such robot.
+    pub random_steps: usize,
+    /// Expert steps per expert mixed into the representation data.
+    pub expert_repr_steps: usize,
+    /// Random steps per expert robot for TPIL's negatives.
+    pub negative_steps: usize,
+    /// Representation training steps (authors: 10 000).
+    pub repr_steps: usize,
+    /// Representation latent sizes (z_s, z_a).
+    pub latent: (usize, usize),
+    /// Environment steps of every imitation run.
+    pub imitation_steps: u64,
+    /// Interpolation targets, and as many extrapolation targets.
+    pub targets_per_mode: usize,
+    /// Deterministic evaluation episodes per run.
+    pub eval_episodes: usize,
+    /// Random-policy episodes on each target (R_random).
+    pub random_eval_episodes: usize,
+}
+
+/// The PPO preset of a family's experts and learners: CleanRL's defaults, except Swimmer
+/// (γ 0.9999 needed) and HalfCheetah, where rl-zoo's tuned settings were clearly better at 1M
+/// steps (docs/ppo.md: 5029 vs 1783).
+pub fn preset(family: Family) -> &'static str {
+    match family {
+        Family::Swimmer => "swimmer",
+        Family::HalfCheetah => "half_cheetah",
+        _ => "default",
+    }
+}
+
+/// Latent sizes: the authors' (12, 8) for InvertedDoublePendulum, grown to obs + 1 and
+/// 2 × actions where a robot's observation or action is larger (choice; the paper is silent).
+pub fn latent(obs_dim: usize, act_dim: usize) -> (usize, usize) {
+    ((obs_dim + 1).max(12), (2 * act_dim).max(8))
+}
+
+/// The plan of `family` at `budget` (observation and action sizes for the latent sizes).
+pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> Plan {
+    use Family::*;
+    let pendulum = matches!(family, InvertedPendulum);
+    let (expert_steps, imitation_steps, repr_steps, targets, eval) = match budget {
+        Budget::Smoke => (
+            if pendulum { 80_000 } else { 100_000 },
+            if pendulum { 30_000 } else { 50_000 },
+            1_000,
+            1,
+            5,
+        ),
+        Budget::Small => (
+            match family {
+                InvertedPendulum => 150_000,
+                _ => 1_000_000,
+            },
+            match family {
+                InvertedPendulum => 100_000,
+                InvertedDoublePendulum => 300_000,
+                _ => 500_000,
+            },
+            5_000,
+            1,
+            10,
+        ),
+        Budget::Paper => (
+            match family {
+                InvertedPendulum => 300_000,
+                _ => 2_000_000,
+            },
+            match family {
+                InvertedPendulum => 300_000,
+                _ => 2_000_000,
+            },
+            10_000,
+            3,
+            20,
+        ),
+    };
+    Plan {
+        experts: 4,
+        expert_steps,
+        preset: preset(family).to_string(),
+        trajectories: 32,
+        random_robots: 16,
+        random_steps: if budget == Budget::Smoke { 1000 } else { 4000 },
+        expert_repr_steps: if budget == Budget::Smoke { 1000 } else { 2000 },
+        negative_steps: 2000,
+        repr_steps,
+        latent: latent(obs_dim, act_dim),
+        imitation_steps,
+        targets_per_mode: targets,
+        eval_episodes: eval,
+        random_eval_episodes: 20,
+    }
+}

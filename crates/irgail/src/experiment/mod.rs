@@ -1,0 +1,475 @@
+//! `irgail experiment`: the paper's protocol end to end for one family and observation mode.
+//!
+//! Stages, each cached on disk under `--out` and skipped when its output exists (a killed
+//! experiment started again resumes where it stopped; the stage that was running resumes from
+//! its own checkpoint):
+//! 1. `experiment.json`: the plan (budget numbers), expert robots and targets (sampled from the
+//!    ball B with fixed seeds: experts 7000, interpolation targets 7001, extrapolation 7002);
+//! 2. `experts/expert_<i>/`: PPO experts on the true reward (`train-expert`, seeds 100 + i);
+//! 3. `data/`: demonstrations, representation data and TPIL negatives (`collect`, seed 0);
+//! 4. `repr/{full,no_dyn,no_mi_grad}/`: the representation module and its two ablations
+//!    (`train-repr`, seed 0);
+//! 5. `reference.json`: R_expert (mean demonstration return of the experts on their own robots)
+//!    and R_random of each target (uniform random actions, 20 episodes);
+//! 6. `runs/<mode>_<t>/<variant>/seed_<s>/`: every variant on every target with every seed
+//!    (`imitate`), seeds 1..=K;
+//! 7. `results.json` and `table.md`: normalised returns (R − R_random)/(R_expert − R_random),
+//!    mean ± std over seeds and targets.
+pub mod budget;
+pub mod results;
+
+use crate::collect::{self, CollectArgs};
+use crate::imitate::{self, ImitateArgs, Method};
+use crate::train_expert::{self, TrainExpertArgs};
+use crate::train_repr::{self, TrainReprArgs};
+use crate::RobotArgs;
+use anyhow::{bail, Context, Result};
+use budget::{Budget, Plan};
+use irgail_core::Env;
+use irgail_robots::sampling::Ball;
+use irgail_robots::{Family, ObsMode, RobotConfig, RobotEnv};
+use results::{Reference, Results, RunRecord};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of `irgail experiment`.
+#[derive(clap::Args, Clone)]
+pub struct ExperimentArgs {
+    /// Robot family.
+    #[arg(long, default_value = "inverted_pendulum")]
+    pub robot: Family,
+    /// Observation mode.
+    #[arg(long, default_value = "keypoint")]
+    pub obs: ObsMode,
+    /// Budget: smoke (minutes), small (about an hour), paper.
+    #[arg(long, default_value = "smoke")]
+    pub budget: Budget,
+    /// Imitation seeds per (variant, target): 1..=K.
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Output directory (default runs/experiment/<robot>_<obs>_<budget>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// PPO overrides for experts and learners, `field=value` (e.g. env_threads=1).
+    #[arg(long = "set")]
+    pub sets: Vec<String>,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl Default for ExperimentArgs {
+    fn default() -> Self {
+        Self {
+            robot: Family::InvertedPendulum,
+            obs: ObsMode::Keypoint,
+            budget: Budget::Smoke,
+            seeds: 3,
+            out: None,
+            sets: Vec::new(),
+            quiet: false,
+        }
+    }
+}
+
+/// The algorithms of the table: the three methods and IR-GAIL's two ablations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Variant {
+    /// GAIL on raw (s, a).
+    Gail,
+    /// Third-person imitation learning.
+    Tpil,
+    /// IR-GAIL.
+    Irgail,
+    /// IR-GAIL on a representation trained with λ2 = 0.
+    IrgailNoDyn,
+    /// IR-GAIL on a representation trained without the MI gradient (the authors' code).
+    IrgailNoMiGrad,
+}
+
+impl Variant {
+    /// Every variant, in table order.
+    pub const ALL: [Variant; 5] = [
+        Variant::Gail,
+        Variant::Tpil,
+        Variant::Irgail,
+        Variant::IrgailNoDyn,
+        Variant::IrgailNoMiGrad,
+    ];
+    /// Directory name.
+    pub fn key(self) -> &'static str {
+        match self {
+            Variant::Gail => "gail",
+            Variant::Tpil => "tpil",
+            Variant::Irgail => "irgail",
+            Variant::IrgailNoDyn => "irgail_no_dyn",
+            Variant::IrgailNoMiGrad => "irgail_no_mi_grad",
+        }
+    }
+    /// Name in tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            Variant::Gail => "GAIL",
+            Variant::Tpil => "TPIL",
+            Variant::Irgail => "IR-GAIL",
+            Variant::IrgailNoDyn => "IR-GAIL w/o L_dyn",
+            Variant::IrgailNoMiGrad => "IR-GAIL, no MI gradient",
+        }
+    }
+    fn method(self) -> Method {
+        match self {
+            Variant::Gail => Method::Gail,
+            Variant::Tpil => Method::Tpil,
+            _ => Method::Irgail,
+        }
+    }
+    fn repr(self) -> Option<&'static str> {
+        match self {
+            Variant::Irgail => Some("full"),
+            Variant::IrgailNoDyn => Some("no_dyn"),
+            Variant::IrgailNoMiGrad => Some("no_mi_grad"),
+            _ => None,
+        }
+    }
+}
+
+/// Interpolation (targets in B) or extrapolation (targets outside B).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Targets inside B.
+    Interpolation,
+    /// Targets outside B.
+    Extrapolation,
+}
+
+impl Mode {
+    /// Short name.
+    pub fn key(self) -> &'static str {
+        match self {
+            Mode::Interpolation => "int",
+            Mode::Extrapolation => "ext",
+        }
+    }
+}
+
+/// `experiment.json`: what the experiment is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Setup {
+    /// Family.
+    pub family: Family,
+    /// Observation mode.
+    pub obs: ObsMode,
+    /// Budget.
+    pub budget: Budget,
+    /// Seeds of imitation runs.
+    pub seeds: u64,
+    /// The numbers.
+    pub plan: Plan,
+    /// The ball B.
+    pub ball: Ball,
+    /// Expert robots.
+    pub experts: Vec<RobotConfig>,
+    /// Interpolation targets.
+    pub interpolation: Vec<RobotConfig>,
+    /// Extrapolation targets.
+    pub extrapolation: Vec<RobotConfig>,
+    /// PPO overrides.
+    pub sets: Vec<String>,
+}
+
+impl Setup {
+    /// Targets of a mode.
+    pub fn targets(&self, mode: Mode) -> &[RobotConfig] {
+        match mode {
+            Mode::Interpolation => &self.interpolation,
+            Mode::Extrapolation => &self.extrapolation,
+        }
+    }
+}
+
+fn setup(args: &ExperimentArgs) -> Result<Setup> {
+    let probe = RobotEnv::new(&RobotConfig::default_for(args.robot), args.obs)?;
+    let plan = budget::plan(args.robot, args.budget, probe.obs_dim(), probe.act_dim());
+    let ball = Ball::default_for(args.robot);
+    if args.seeds == 0 {
+        bail!("--seeds 0: at least one seed is needed");
+    }
+    Ok(Setup {
+        family: args.robot,
+        obs: args.obs,
+        budget: args.budget,
+        seeds: args.seeds,
+        experts: ball.sample_inside(args.robot, plan.experts, 7000)?,
+        interpolation: ball.sample_inside(args.robot, plan.targets_per_mode, 7001)?,
+        extrapolation: ball.sample_outside(args.robot, plan.targets_per_mode, 7002)?,
+        plan,
+        ball,
+        sets: args.sets.clone(),
+    })
+}
+
+/// The default output directory of an experiment.
+pub fn default_out(args: &ExperimentArgs) -> PathBuf {
+    PathBuf::from("runs/experiment").join(format!("{}_{}_{}", args.robot, args.obs, args.budget))
+}
+
+fn robot_args(config: &RobotConfig, obs: ObsMode) -> RobotArgs {
+    RobotArgs {
+        robot: config.family(),
+        config: config.to_string(),
+        obs,
+    }
+}
+
+fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
+    irgail_learn::checkpoint::write_atomic(path, serde_json::to_string_pretty(v)?.as_bytes())?;
+    Ok(())
+}
+
+/// Runs (or resumes) the experiment; returns its results.
+pub fn run(args: &ExperimentArgs) -> Result<Results> {
+    let started = Instant::now();
+    let out = args.out.clone().unwrap_or_else(|| default_out(args));
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let s = setup(args)?;
+    let setup_path = out.join("experiment.json");
+    if let Ok(text) = std::fs::read_to_string(&setup_path) {
+        let saved: Setup = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not an experiment setup", setup_path.display()))?;
+        if saved != s {
+            bail!(
+                "{} holds a different experiment ({} {} budget {} with {} seeds); use another --out or the same options",
+                out.display(),
+                saved.family,
+                saved.obs,
+                saved.budget,
+                saved.seeds
+            );
+        }
+    } else {
+        write_json(&setup_path, &s)?;
+    }
+    let p = &s.plan;
+    let n_runs = 2 * p.targets_per_mode * Variant::ALL.len() * s.seeds as usize;
+    let total = p.experts as u64 * p.expert_steps + n_runs as u64 * p.imitation_steps;
+    let multi = indicatif::MultiProgress::new();
+    if args.quiet {
+        multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    crate::progress::set_multi(Some(multi.clone()));
+    let overall = crate::progress::styled(
+        total,
+        args.quiet,
+        "{elapsed_precise} experiment [{wide_bar}] {percent}%  ETA {eta}  {msg}",
+    );
+    let say = |msg: String| {
+        if args.quiet {
+            eprintln!("{msg}");
+        }
+        overall.set_message(msg);
+    };
+    let result = (|| -> Result<Results> {
+        // Experts.
+        let expert_dirs: Vec<PathBuf> = (0..p.experts)
+            .map(|i| out.join("experts").join(format!("expert_{i}")))
+            .collect();
+        for (i, (config, dir)) in s.experts.iter().zip(&expert_dirs).enumerate() {
+            say(format!(
+                "stage 1/4: expert {}/{} ({config})",
+                i + 1,
+                p.experts
+            ));
+            if dir.join("policy.json").exists() {
+                overall.inc(p.expert_steps);
+                continue;
+            }
+            let a = TrainExpertArgs {
+                robot: robot_args(config, s.obs),
+                steps: p.expert_steps,
+                seed: 100 + i as u64,
+                out: dir.clone(),
+                preset: p.preset.clone(),
+                ppo_config: None,
+                sets: s.sets.clone(),
+                checkpoint_every: 10,
+                quiet: args.quiet,
+            };
+            multi.suspend(|| train_expert::train(&a, Some(&overall)))?;
+        }
+        // Data.
+        let data = out.join("data");
+        let files = ["demos", "repr", "negatives"].map(|f| data.join(format!("{f}.safetensors")));
+        if !files.iter().all(|f| f.exists()) {
+            say("stage 2/4: collecting demonstrations and representation data".into());
+            let a = CollectArgs {
+                robot: s.family,
+                obs: s.obs,
+                experts: expert_dirs.clone(),
+                out: data.clone(),
+                trajectories: p.trajectories,
+                random_robots: p.random_robots,
+                random_steps: p.random_steps,
+                expert_repr_steps: p.expert_repr_steps,
+                negative_steps: p.negative_steps,
+                seed: 0,
+            };
+            multi.suspend(|| collect::run(&a))?;
+        }
+        // Representations.
+        for (name, extra) in [
+            ("full", vec![]),
+            ("no_dyn", vec!["lambda_dyn=0".to_string()]),
+            ("no_mi_grad", vec!["mi_gradient=false".to_string()]),
+        ] {
+            let dir = out.join("repr").join(name);
+            if dir.join("repr.json").exists() {
+                continue;
+            }
+            say(format!("stage 3/4: representation '{name}'"));
+            let mut sets = vec![
+                format!("steps={}", p.repr_steps),
+                format!("z_state={}", p.latent.0),
+                format!("z_action={}", p.latent.1),
+            ];
+            sets.extend(extra);
+            let a = TrainReprArgs {
+                data: data.clone(),
+                out: dir,
+                sets,
+                seed: 0,
+                checkpoint_every: 500,
+                quiet: args.quiet,
+            };
+            multi.suspend(|| train_repr::run(&a))?;
+        }
+        // Reference returns.
+        let reference = reference(&out, &s)?;
+        // Imitation runs.
+        let mut records = Vec::new();
+        let mut k = 0;
+        for mode in [Mode::Interpolation, Mode::Extrapolation] {
+            for (t, target) in s.targets(mode).iter().enumerate() {
+                for v in Variant::ALL {
+                    for seed in 1..=s.seeds {
+                        k += 1;
+                        say(format!(
+                            "stage 4/4: run {k}/{n_runs}: {} on {} target {} ({target}), seed {seed}",
+                            v.label(),
+                            mode.key(),
+                            t + 1
+                        ));
+                        let a = ImitateArgs {
+                            method: v.method(),
+                            robot: robot_args(target, s.obs),
+                            data: data.clone(),
+                            repr: v.repr().map(|r| out.join("repr").join(r)),
+                            steps: p.imitation_steps,
+                            seed,
+                            out: out
+                                .join("runs")
+                                .join(format!("{}_{t}", mode.key()))
+                                .join(v.key())
+                                .join(format!("seed_{seed}")),
+                            preset: p.preset.clone(),
+                            sets: s.sets.clone(),
+                            disc_sets: vec![],
+                            eval_episodes: p.eval_episodes,
+                            checkpoint_every: 10,
+                            quiet: args.quiet,
+                        };
+                        let r = imitate::train(&a, Some(&overall))?;
+                        records.push(RunRecord {
+                            mode,
+                            target: t,
+                            variant: v,
+                            seed,
+                            return_mean: r.return_mean,
+                            normalized: reference.normalize(mode, t, r.return_mean),
+                            dir: a
+                                .out
+                                .strip_prefix(&out)
+                                .unwrap_or(&a.out)
+                                .display()
+                                .to_string(),
+                        });
+                    }
+                }
+            }
+        }
+        overall.finish_and_clear();
+        let results = Results::new(&s, reference, records, started.elapsed().as_secs_f64());
+        write_json(&out.join("results.json"), &results)?;
+        let table = crate::table::markdown(std::slice::from_ref(&results));
+        irgail_learn::checkpoint::write_atomic(&out.join("table.md"), table.as_bytes())?;
+        Ok(results)
+    })();
+    crate::progress::set_multi(None);
+    result
+}
+
+fn reference(out: &Path, s: &Setup) -> Result<Reference> {
+    let path = out.join("reference.json");
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        if let Ok(r) = serde_json::from_str::<Reference>(&text) {
+            return Ok(r);
+        }
+    }
+    let (demos, _) = imitate::load_data(&out.join("data/demos.safetensors"), s.family, s.obs)?;
+    let demo = imitate::demo_returns(&demos);
+    let expert_return = demo.iter().sum::<f64>() / demo.len().max(1) as f64;
+    let random = |targets: &[RobotConfig], seed: u64| -> Result<Vec<f64>> {
+        targets
+            .iter()
+            .map(|t| {
+                let mut env = RobotEnv::new(t, s.obs)?;
+                let mut sink = irgail_core::dataset::Transitions::new(
+                    env.obs_dim(),
+                    env.act_dim(),
+                    t.values().len(),
+                );
+                let mut ep = 0;
+                let r = collect::rollout(
+                    &mut env,
+                    &collect::Actor::Random,
+                    s.plan.random_eval_episodes,
+                    usize::MAX,
+                    seed,
+                    0,
+                    &mut ep,
+                    &mut sink,
+                )?;
+                Ok(r.iter().sum::<f64>() / r.len().max(1) as f64)
+            })
+            .collect()
+    };
+    let r = Reference {
+        expert_return,
+        expert_returns: demo,
+        random_interpolation: random(&s.interpolation, 500)?,
+        random_extrapolation: random(&s.extrapolation, 600)?,
+    };
+    write_json(&path, &r)?;
+    Ok(r)
+}
+
+/// `irgail experiment`: runs it and prints the table.
+pub fn main(args: &ExperimentArgs) -> Result<()> {
+    let r = run(args)?;
+    println!("{}", crate::table::markdown(std::slice::from_ref(&r)));
+    println!(
+        "{} {} budget {}: {} runs in {:.0} s; results in {}",
+        r.family,
+        r.obs,
+        r.budget,
+        r.runs.len(),
+        r.wall_seconds,
+        args.out
+            .clone()
+            .unwrap_or_else(|| default_out(args))
+            .display()
+    );
+    Ok(())
+}

@@ -1,0 +1,129 @@
+//! Scores: normalised returns per run, aggregated per (mode, variant).
+use super::{Mode, Setup, Variant};
+use crate::expert::code_version;
+use irgail_robots::{Family, ObsMode};
+use serde::{Deserialize, Serialize};
+
+/// `reference.json`: the returns that define the normalisation.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Reference {
+    /// Mean demonstration return of the experts on their own robots (R_expert).
+    pub expert_return: f64,
+    /// Every demonstration episode's return.
+    pub expert_returns: Vec<f64>,
+    /// Random-policy mean return on each interpolation target (R_random).
+    pub random_interpolation: Vec<f64>,
+    /// Random-policy mean return on each extrapolation target.
+    pub random_extrapolation: Vec<f64>,
+}
+
+impl Reference {
+    /// (R − R_random) / (R_expert − R_random) on target `t` of `mode`.
+    pub fn normalize(&self, mode: Mode, t: usize, r: f64) -> f64 {
+        let random = match mode {
+            Mode::Interpolation => self.random_interpolation[t],
+            Mode::Extrapolation => self.random_extrapolation[t],
+        };
+        (r - random) / (self.expert_return - random)
+    }
+}
+
+/// One imitation run's score.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Mode.
+    pub mode: Mode,
+    /// Target index within the mode.
+    pub target: usize,
+    /// Variant.
+    pub variant: Variant,
+    /// Seed.
+    pub seed: u64,
+    /// Deterministic evaluation return on the target.
+    pub return_mean: f64,
+    /// Its normalised return.
+    pub normalized: f64,
+    /// The run's directory, relative to the experiment's.
+    pub dir: String,
+}
+
+/// Mean ± std of one (mode, variant) cell over seeds and targets.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Cell {
+    /// Mode.
+    pub mode: Mode,
+    /// Variant.
+    pub variant: Variant,
+    /// Mean normalised return.
+    pub mean: f64,
+    /// Its standard deviation (population, over seeds × targets).
+    pub std: f64,
+    /// Runs in the cell.
+    pub n: usize,
+}
+
+/// `results.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Results {
+    /// Family.
+    pub family: Family,
+    /// Observation mode.
+    pub obs: ObsMode,
+    /// Budget name.
+    pub budget: String,
+    /// Seeds per (variant, target).
+    pub seeds: u64,
+    /// The normalisation.
+    pub reference: Reference,
+    /// Every run.
+    pub runs: Vec<RunRecord>,
+    /// Aggregates.
+    pub cells: Vec<Cell>,
+    /// Seconds of the last session of the experiment (stages reused from disk cost nothing).
+    pub wall_seconds: f64,
+    /// Code version.
+    pub code_version: String,
+}
+
+impl Results {
+    /// Aggregates `runs`.
+    pub fn new(s: &Setup, reference: Reference, runs: Vec<RunRecord>, wall_seconds: f64) -> Self {
+        let mut cells = Vec::new();
+        for mode in [Mode::Interpolation, Mode::Extrapolation] {
+            for v in Variant::ALL {
+                let x: Vec<f64> = runs
+                    .iter()
+                    .filter(|r| r.mode == mode && r.variant == v)
+                    .map(|r| r.normalized)
+                    .collect();
+                if x.is_empty() {
+                    continue;
+                }
+                let (mean, std) = irgail_learn::ppo::eval::mean_std(&x);
+                cells.push(Cell {
+                    mode,
+                    variant: v,
+                    mean,
+                    std,
+                    n: x.len(),
+                });
+            }
+        }
+        Self {
+            family: s.family,
+            obs: s.obs,
+            budget: s.budget.to_string(),
+            seeds: s.seeds,
+            reference,
+            runs,
+            cells,
+            wall_seconds,
+            code_version: code_version(),
+        }
+    }
+
+    /// The cell of (mode, variant), if run.
+    pub fn cell(&self, mode: Mode, v: Variant) -> Option<&Cell> {
+        self.cells.iter().find(|c| c.mode == mode && c.variant == v)
+    }
+}

@@ -1,0 +1,497 @@
+//! `irgail imitate`: one imitation run (GAIL, TPIL or IR-GAIL) on a target robot, from the
+//! demonstrations of other robots, never seeing the target's reward. Resumable.
+//!
+//! The output directory holds `progress.csv` (one row per PPO iteration: true return, imitation
+//! reward, discriminator loss and accuracies, PPO statistics), `checkpoint.{safetensors,json}`
+//! (atomically, every `--checkpoint-every` iterations), and at the end `policy.{safetensors,json}`
+//! (loadable by `irgail evaluate`), `learning_curve.png` and `result.json` (the deterministic
+//! policy's return on the target).
+use crate::expert::{code_version, RunInfo};
+use crate::RobotArgs;
+use anyhow::{bail, Context, Result};
+use candle_core::Device;
+use indicatif::ProgressBar;
+use irgail_core::dataset::{self, DatasetHeader, Transitions};
+use irgail_core::Env;
+use irgail_learn::imitation::trainer::IterationStats;
+use irgail_learn::imitation::{
+    DiscConfig, Discriminator, ExpertData, Featurizer, Imitator, ImitatorState,
+};
+use irgail_learn::ppo::{evaluate, Ppo, PpoState};
+use irgail_learn::repr::ReprModel;
+use irgail_robots::{Family, ObsMode, RobotEnv};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The imitation methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// GAIL on raw (s, a), demonstrations pooled from all robots.
+    Gail,
+    /// Third-person imitation: domain-confused features (gradient reversal), random-policy
+    /// negatives from the expert robots.
+    Tpil,
+    /// IR-GAIL: a discriminator on (z_s, z_a) from a frozen representation module.
+    Irgail,
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::Gail => "gail",
+            Method::Tpil => "tpil",
+            Method::Irgail => "irgail",
+        })
+    }
+}
+
+/// Options of `irgail imitate`.
+#[derive(clap::Args, Clone)]
+pub struct ImitateArgs {
+    /// Method.
+    #[arg(long)]
+    pub method: Method,
+    /// The target robot (the learner's).
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// A directory from `irgail collect` (demos.safetensors; negatives.safetensors for TPIL).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// A directory from `irgail train-repr` (IR-GAIL only).
+    #[arg(long)]
+    pub repr: Option<PathBuf>,
+    /// Environment steps on the target.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub steps: u64,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory (a run already there is resumed).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// PPO preset (default: the family's expert preset, see `experiment`).
+    #[arg(long, default_value = "default")]
+    pub preset: String,
+    /// PPO setting overrides, `field=value` (repeatable).
+    #[arg(long = "set")]
+    pub sets: Vec<String>,
+    /// Discriminator setting overrides, `field=value` (repeatable), e.g. --disc updates=5.
+    #[arg(long = "disc")]
+    pub disc_sets: Vec<String>,
+    /// Evaluation episodes of the final policy (deterministic).
+    #[arg(long, default_value_t = 10)]
+    pub eval_episodes: usize,
+    /// Iterations between checkpoints.
+    #[arg(long, default_value_t = 10)]
+    pub checkpoint_every: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// What `result.json` holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Method.
+    pub method: Method,
+    /// Target robot (text form).
+    pub robot: String,
+    /// Observation mode.
+    pub obs: ObsMode,
+    /// Seed.
+    pub seed: u64,
+    /// Environment steps trained.
+    pub steps: u64,
+    /// Deterministic evaluation returns on the target.
+    pub returns: Vec<f64>,
+    /// Their mean.
+    pub return_mean: f64,
+    /// Their standard deviation.
+    pub return_std: f64,
+    /// Mean episode length.
+    pub length_mean: f64,
+    /// Seconds of training and evaluation in the run's last session.
+    pub wall_seconds: f64,
+    /// Code version.
+    pub code_version: String,
+}
+
+/// Discriminator settings from `field=value` overrides.
+pub fn disc_config(sets: &[String]) -> Result<DiscConfig> {
+    let mut table = toml::Value::try_from(DiscConfig::default())?;
+    for s in sets {
+        let (k, v) = s
+            .split_once('=')
+            .with_context(|| format!("--disc {s}: expected field=value"))?;
+        let parsed: toml::Value = toml::from_str(&format!("x = {v}"))
+            .or_else(|_| toml::from_str(&format!("x = \"{v}\"")))
+            .with_context(|| format!("--disc {s}"))?;
+        let t = table.as_table_mut().expect("a table");
+        if !t.contains_key(k.trim()) {
+            bail!(
+                "--disc {s}: unknown field '{}'; fields: {}",
+                k.trim(),
+                t.keys().cloned().collect::<Vec<_>>().join(", ")
+            );
+        }
+        t.insert(k.trim().to_string(), parsed["x"].clone());
+    }
+    let cfg: DiscConfig = table.try_into().context("invalid discriminator settings")?;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// Loads a dataset and checks that it belongs to `family` with observation mode `obs`.
+pub fn load_data(
+    path: &Path,
+    family: Family,
+    obs: ObsMode,
+) -> Result<(Transitions, DatasetHeader)> {
+    let (t, h) = dataset::load(path)?;
+    if h.family != family.name() || h.obs_mode != obs.to_string() {
+        bail!(
+            "{} holds {} data with {} observations; the target is {family} with {obs}",
+            path.display(),
+            h.family,
+            h.obs_mode
+        );
+    }
+    Ok((t, h))
+}
+
+fn expert_data(t: &Transitions) -> ExpertData {
+    ExpertData {
+        s: t.s.clone(),
+        a: t.a.clone(),
+        c: t.c.clone(),
+        domain: t.robot.clone(),
+    }
+}
+
+/// Mean return of the episodes in a demonstration set (finished episodes only).
+pub fn demo_returns(t: &Transitions) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut acc = 0.0;
+    for i in 0..t.len() {
+        acc += t.reward[i] as f64;
+        if t.terminated[i] || t.truncated[i] {
+            out.push(acc);
+            acc = 0.0;
+        }
+    }
+    out
+}
+
+/// The representation module saved by `train-repr` in `dir`, checked against the family.
+pub fn load_repr(dir: &Path, family: Family, obs: ObsMode) -> Result<ReprModel> {
+    let (tensors, meta) = irgail_learn::checkpoint::load(dir, "repr", &Device::Cpu)
+        .with_context(|| format!("no trained representation in {}", dir.display()))?;
+    if meta["run"]["family"] != family.name() || meta["run"]["obs_mode"] != obs.to_string() {
+        bail!(
+            "{} holds a representation of {} with {} observations; the target is {family} with {obs}",
+            dir.display(),
+            meta["run"]["family"],
+            meta["run"]["obs_mode"]
+        );
+    }
+    Ok(ReprModel::from_checkpoint(
+        &tensors,
+        &meta["trainer"],
+        &Device::Cpu,
+    )?)
+}
+
+const CSV_HEADER: &str = "update,global_step,episode_return,episode_length,episodes,mean_reward,disc_loss,disc_expert_accuracy,disc_agent_accuracy,domain_loss,policy_loss,value_loss,entropy,approx_kl,explained_variance,steps_per_second";
+
+fn csv_row(s: &IterationStats) -> String {
+    let p = &s.ppo;
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1}",
+        p.update,
+        p.global_step,
+        p.episode_return,
+        p.episode_length,
+        p.episodes,
+        s.mean_reward,
+        s.disc.loss,
+        s.disc.expert_accuracy,
+        s.disc.agent_accuracy,
+        s.disc.domain_loss,
+        p.policy_loss,
+        p.value_loss,
+        p.entropy,
+        p.approx_kl,
+        p.explained_variance,
+        p.steps_per_second
+    )
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct ImitationInfo {
+    method: Method,
+    data: String,
+    repr: Option<String>,
+    disc: DiscConfig,
+}
+
+/// Trains (or resumes, or finds finished) the run of `args`; `parent` is advanced by the
+/// environment steps taken (the experiment's overall bar).
+pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResult> {
+    let result_path = args.out.join("result.json");
+    if let Ok(text) = std::fs::read_to_string(&result_path) {
+        if let Ok(r) = serde_json::from_str::<RunResult>(&text) {
+            if let Some(p) = parent {
+                p.inc(r.steps);
+            }
+            return Ok(r);
+        }
+    }
+    let started = Instant::now();
+    let config = args.robot.robot_config()?;
+    let family = config.family();
+    let obs = args.robot.obs;
+    let cfg = crate::train_expert::ppo_config(&args.preset, None, &args.sets)?;
+    let disc_cfg = disc_config(&args.disc_sets)?;
+    let (demos, header) = load_data(&args.data.join("demos.safetensors"), family, obs)?;
+    let n_experts = header.robots.len() as u32;
+    let expert = expert_data(&demos);
+    let negatives = if args.method == Method::Tpil {
+        let (t, _) = load_data(&args.data.join("negatives.safetensors"), family, obs)
+            .context("TPIL needs random-policy negatives (irgail collect --negative-steps > 0)")?;
+        Some(expert_data(&t))
+    } else {
+        None
+    };
+    let featurizer = match args.method {
+        Method::Irgail => {
+            let dir = args
+                .repr
+                .as_ref()
+                .context("IR-GAIL needs --repr DIR (from irgail train-repr)")?;
+            Featurizer::Latent(Box::new(load_repr(dir, family, obs)?))
+        }
+        _ => {
+            let env = RobotEnv::new(&config, obs)?;
+            Featurizer::Raw {
+                obs_dim: env.obs_dim(),
+                act_dim: env.act_dim(),
+            }
+        }
+    };
+    let domains = if args.method == Method::Tpil {
+        n_experts as usize + 1
+    } else {
+        0
+    };
+    let target_c: Vec<f32> = config.values().iter().map(|&x| x as f32).collect();
+    let info = ImitationInfo {
+        method: args.method,
+        data: args.data.display().to_string(),
+        repr: args.repr.as_ref().map(|p| p.display().to_string()),
+        disc: disc_cfg.clone(),
+    };
+    let run = RunInfo {
+        robot: config.clone(),
+        obs,
+        preset: args.preset.clone(),
+        seed: args.seed,
+        total_steps: args.steps,
+        code_version: code_version(),
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let make_envs = |n: usize| -> Result<Vec<RobotEnv>> {
+        Ok((0..n)
+            .map(|_| RobotEnv::new(&config, obs))
+            .collect::<Result<Vec<_>, _>>()?)
+    };
+    let log_path = args.out.join("progress.csv");
+    let mut im = if args.out.join("checkpoint.json").exists() {
+        let (tensors, meta) =
+            irgail_learn::checkpoint::load(&args.out, "checkpoint", &Device::Cpu)?;
+        let saved: RunInfo = serde_json::from_value(meta["run"].clone())
+            .context("checkpoint.json has no valid 'run' section")?;
+        let saved_info: ImitationInfo = serde_json::from_value(meta["imitation"].clone())
+            .context("checkpoint.json has no valid 'imitation' section")?;
+        let state: PpoState = serde_json::from_value(meta["ppo"].clone())
+            .context("checkpoint.json has no valid 'ppo' section")?;
+        let same = (
+            &saved.robot,
+            saved.obs,
+            &saved.preset,
+            saved.seed,
+            saved.total_steps,
+        ) == (&run.robot, run.obs, &run.preset, run.seed, run.total_steps);
+        if !same || saved_info != info || state.cfg != cfg {
+            bail!(
+                "{} holds a different run ({} {} on {}, seed {}); use another --out or the same options",
+                args.out.display(),
+                saved_info.method,
+                saved.preset,
+                saved.robot,
+                saved.seed
+            );
+        }
+        let im_state: ImitatorState = serde_json::from_value(meta["state"].clone())
+            .context("checkpoint.json has no valid 'state' section")?;
+        let ppo = Ppo::restore(state, &tensors, make_envs(cfg.num_envs)?, &Device::Cpu)?;
+        let disc = Discriminator::restore(im_state.disc, &tensors, &Device::Cpu)?;
+        truncate_log(&log_path, ppo.state.update)?;
+        Imitator::new(
+            ppo,
+            disc,
+            featurizer,
+            &expert,
+            negatives.as_ref(),
+            target_c,
+            n_experts,
+            Err(im_state.rng),
+        )?
+    } else {
+        std::fs::write(&log_path, format!("{CSV_HEADER}\n"))?;
+        let ppo = Ppo::new(
+            cfg.clone(),
+            make_envs(cfg.num_envs)?,
+            args.steps,
+            args.seed,
+            &Device::Cpu,
+        )?;
+        let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(args.seed ^ 0xd1);
+        let disc = Discriminator::new(
+            disc_cfg.clone(),
+            featurizer.dim(),
+            domains,
+            &mut rng,
+            &Device::Cpu,
+        )?;
+        Imitator::new(
+            ppo,
+            disc,
+            featurizer,
+            &expert,
+            negatives.as_ref(),
+            target_c,
+            n_experts,
+            Ok(args.seed),
+        )?
+    };
+    let save = |im: &Imitator<RobotEnv>, stem: &str| -> Result<()> {
+        let mut tensors = im.ppo.tensors()?;
+        tensors.extend(im.disc.tensors()?);
+        let meta = serde_json::json!({
+            "run": run, "ppo": im.ppo.state, "imitation": info, "state": im.state()
+        });
+        irgail_learn::checkpoint::save(&args.out, stem, &tensors, meta)?;
+        Ok(())
+    };
+    let total = im.ppo.state.total_updates as u64 * cfg.batch_size() as u64;
+    let bar = crate::progress::bar(total, args.quiet);
+    bar.set_position(im.ppo.state.global_step);
+    if let Some(p) = parent {
+        p.inc(im.ppo.state.global_step);
+    }
+    let mut log = std::fs::OpenOptions::new().append(true).open(&log_path)?;
+    while !im.ppo.finished() {
+        let before = im.ppo.state.global_step;
+        let stats = match im.iteration() {
+            Ok(s) => s,
+            Err(e @ irgail_learn::LearnError::Diverged { .. }) => {
+                bar.abandon();
+                bail!("{e} ({}/checkpoint.*)", args.out.display());
+            }
+            Err(e) => return Err(e.into()),
+        };
+        writeln!(log, "{}", csv_row(&stats))?;
+        bar.set_position(stats.ppo.global_step);
+        if let Some(p) = parent {
+            p.inc(stats.ppo.global_step - before);
+        }
+        bar.set_message(format!(
+            "return {:.1}  D acc {:.2}/{:.2}  {:.0} steps/s",
+            stats.ppo.episode_return,
+            stats.disc.expert_accuracy,
+            stats.disc.agent_accuracy,
+            stats.ppo.steps_per_second
+        ));
+        if stats.ppo.update % args.checkpoint_every == 0 || im.ppo.finished() {
+            log.flush()?;
+            save(&im, "checkpoint")?;
+        }
+    }
+    bar.finish_and_clear();
+    save(&im, "policy")?;
+    crate::plot::learning_curve(
+        &log_path,
+        &args.out.join("learning_curve.png"),
+        &format!(
+            "{} on {} {} (seed {})",
+            args.method, family, config, args.seed
+        ),
+    )?;
+    let mut env = RobotEnv::new(&config, obs)?;
+    let norm = im.ppo.state.cfg.norm_obs.then_some(&im.ppo.state.obs_norm);
+    let ev = evaluate(
+        &im.ppo.policy,
+        norm,
+        &mut env,
+        args.eval_episodes,
+        1_000_000 + args.seed * 1000,
+        true,
+    )?;
+    let (m, s) = ev.return_mean_std();
+    let result = RunResult {
+        method: args.method,
+        robot: config.to_string(),
+        obs,
+        seed: args.seed,
+        steps: im.ppo.state.global_step,
+        returns: ev.returns.clone(),
+        return_mean: m,
+        return_std: s,
+        length_mean: ev.length_mean_std().0,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        code_version: code_version(),
+    };
+    irgail_learn::checkpoint::write_atomic(
+        &result_path,
+        serde_json::to_string_pretty(&result)?.as_bytes(),
+    )?;
+    Ok(result)
+}
+
+fn truncate_log(path: &Path, last_update: usize) -> Result<()> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut out = format!("{CSV_HEADER}\n");
+    for line in text.lines().skip(1) {
+        if let Some(u) = line.split(',').next().and_then(|u| u.parse::<usize>().ok()) {
+            if u <= last_update {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    irgail_learn::checkpoint::write_atomic(path, out.as_bytes())?;
+    Ok(())
+}
+
+/// `irgail imitate`.
+pub fn run(args: &ImitateArgs) -> Result<()> {
+    let r = train(args, None)?;
+    println!(
+        "{} on {} ({}), seed {}, {} steps: return {:.1} ± {:.1} (length {:.0}, {} episodes); {}",
+        r.method,
+        r.robot,
+        r.obs,
+        r.seed,
+        r.steps,
+        r.return_mean,
+        r.return_std,
+        r.length_mean,
+        r.returns.len(),
+        args.out.join("result.json").display()
+    );
+    Ok(())
+}

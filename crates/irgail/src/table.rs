@@ -1,0 +1,259 @@
+//! `irgail table DIR...`: experiments' results in the layout of the paper's Table 1, as Markdown
+//! and LaTeX, with the paper's numbers beside ours and the ablation rows below.
+use crate::experiment::results::Results;
+use crate::experiment::{Mode, Variant};
+use anyhow::{Context, Result};
+use irgail_robots::{Family, ObsMode};
+use std::path::PathBuf;
+
+/// Options of `irgail table`.
+#[derive(clap::Args)]
+pub struct TableArgs {
+    /// Experiment directories (each with a results.json).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Print only this format.
+    #[arg(long)]
+    pub format: Option<Format>,
+}
+
+/// Output formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// GitHub Markdown.
+    Markdown,
+    /// A LaTeX tabular.
+    Latex,
+}
+
+/// The paper's columns: label, family, observation mode.
+pub const COLUMNS: [(&str, Family, ObsMode); 8] = [
+    ("IPend (K)", Family::InvertedPendulum, ObsMode::Keypoint),
+    ("IDPend", Family::InvertedDoublePendulum, ObsMode::Angle),
+    ("Swimmer", Family::Swimmer, ObsMode::Angle),
+    ("Hopper", Family::Hopper, ObsMode::Angle),
+    ("Walker", Family::Walker2d, ObsMode::Angle),
+    ("Cheetah (K)", Family::HalfCheetah, ObsMode::Keypoint),
+    ("IPend (A)", Family::InvertedPendulum, ObsMode::Angle),
+    ("Cheetah (A)", Family::HalfCheetah, ObsMode::Angle),
+];
+
+/// Table 1 of the paper (normalised return, mean and std), rows in the order
+/// Int GAIL, Int TPIL, Int IR-GAIL, Ext GAIL, Ext TPIL, Ext IR-GAIL; columns as [`COLUMNS`].
+pub const PAPER: [[(f64, f64); 8]; 6] = [
+    [
+        (1.00, 0.00),
+        (0.82, 0.26),
+        (0.72, 0.10),
+        (0.90, 0.02),
+        (0.58, 0.04),
+        (0.49, 0.25),
+        (1.00, 0.00),
+        (0.76, 0.09),
+    ],
+    [
+        (1.00, 0.00),
+        (0.85, 0.13),
+        (0.86, 0.05),
+        (0.93, 0.02),
+        (0.64, 0.04),
+        (0.58, 0.21),
+        (1.00, 0.00),
+        (0.85, 0.04),
+    ],
+    [
+        (1.00, 0.00),
+        (0.96, 0.04),
+        (0.98, 0.02),
+        (0.99, 0.01),
+        (0.83, 0.08),
+        (0.91, 0.04),
+        (1.00, 0.00),
+        (0.86, 0.06),
+    ],
+    [
+        (0.53, 0.52),
+        (0.04, 0.01),
+        (0.65, 0.11),
+        (0.78, 0.05),
+        (0.45, 0.12),
+        (0.22, 0.14),
+        (1.00, 0.00),
+        (0.71, 0.10),
+    ],
+    [
+        (0.78, 0.43),
+        (0.05, 0.01),
+        (0.77, 0.06),
+        (0.80, 0.04),
+        (0.57, 0.06),
+        (0.46, 0.15),
+        (1.00, 0.00),
+        (0.81, 0.08),
+    ],
+    [
+        (1.00, 0.00),
+        (0.72, 0.18),
+        (0.91, 0.03),
+        (0.92, 0.02),
+        (0.71, 0.06),
+        (0.80, 0.21),
+        (1.00, 0.00),
+        (0.79, 0.11),
+    ],
+];
+
+/// The paper's L_dyn ablation, as it states it (per environment, not per observation mode).
+pub const PAPER_NO_DYN: &str = "removing L_dyn leaves InvertedPendulum and Hopper unchanged and costs Walker 12 %, Swimmer 19 %, Cheetah 26 %, InvertedDoublePendulum 43 %";
+
+fn rows() -> Vec<(Mode, Variant, Option<usize>)> {
+    let mut out = Vec::new();
+    for (m, mode) in [Mode::Interpolation, Mode::Extrapolation]
+        .into_iter()
+        .enumerate()
+    {
+        for (k, v) in [Variant::Gail, Variant::Tpil, Variant::Irgail]
+            .into_iter()
+            .enumerate()
+        {
+            out.push((mode, v, Some(3 * m + k)));
+        }
+    }
+    for mode in [Mode::Interpolation, Mode::Extrapolation] {
+        for v in [Variant::IrgailNoDyn, Variant::IrgailNoMiGrad] {
+            out.push((mode, v, None));
+        }
+    }
+    out
+}
+
+fn find(results: &[Results], col: usize) -> Option<&Results> {
+    let (_, family, obs) = COLUMNS[col];
+    results.iter().find(|r| r.family == family && r.obs == obs)
+}
+
+fn mode_label(m: Mode) -> &'static str {
+    match m {
+        Mode::Interpolation => "Int.",
+        Mode::Extrapolation => "Ext.",
+    }
+}
+
+/// The Markdown table: each cell "ours (paper)", ours as mean ± std over seeds × targets.
+pub fn markdown(results: &[Results]) -> String {
+    let mut s = String::from("| mode | algorithm |");
+    for (label, ..) in COLUMNS {
+        s.push_str(&format!(" {label} |"));
+    }
+    s.push_str("\n|---|---|");
+    s.push_str(&"---|".repeat(COLUMNS.len()));
+    s.push('\n');
+    for (mode, v, paper_row) in rows() {
+        s.push_str(&format!("| {} | {} |", mode_label(mode), v.label()));
+        #[allow(clippy::needless_range_loop)]
+        for col in 0..COLUMNS.len() {
+            let ours = find(results, col)
+                .and_then(|r| r.cell(mode, v))
+                .map(|c| format!("{:.2}±{:.2}", c.mean, c.std))
+                .unwrap_or_else(|| "–".into());
+            let paper = paper_row
+                .map(|r| {
+                    let (m, sd) = PAPER[r][col];
+                    format!(" ({m:.2}±{sd:.2})")
+                })
+                .unwrap_or_default();
+            s.push_str(&format!(" {ours}{paper} |"));
+        }
+        s.push('\n');
+    }
+    s.push_str(&format!("\nCells: ours as mean ± std of the normalised return over seeds × targets; the paper's Table 1 in parentheses. The paper's ablation: {PAPER_NO_DYN}.\n"));
+    for r in results {
+        s.push_str(&format!(
+            "\n{} ({}), budget {}, {} seed(s): R_expert {:.1}, R_random {} (int.) / {} (ext.); {}.",
+            r.family,
+            r.obs,
+            r.budget,
+            r.seeds,
+            r.reference.expert_return,
+            fmt_list(&r.reference.random_interpolation),
+            fmt_list(&r.reference.random_extrapolation),
+            r.code_version
+        ));
+    }
+    s.push('\n');
+    s
+}
+
+fn fmt_list(x: &[f64]) -> String {
+    x.iter()
+        .map(|v| format!("{v:.1}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The LaTeX table (booktabs), ours with the paper's value beneath in grey.
+pub fn latex(results: &[Results]) -> String {
+    let mut s = String::from("\\begin{tabular}{ll");
+    s.push_str(&"c".repeat(COLUMNS.len()));
+    s.push_str("}\n\\toprule\nmode & algorithm");
+    for (label, ..) in COLUMNS {
+        s.push_str(&format!(" & {label}"));
+    }
+    s.push_str(" \\\\\n\\midrule\n");
+    let mut last_paper = true;
+    for (mode, v, paper_row) in rows() {
+        if last_paper && paper_row.is_none() {
+            s.push_str("\\midrule\n");
+        }
+        last_paper = paper_row.is_some();
+        s.push_str(&format!(
+            "{} & {}",
+            mode_label(mode),
+            v.label().replace('_', "\\_")
+        ));
+        #[allow(clippy::needless_range_loop)]
+        for col in 0..COLUMNS.len() {
+            let ours = find(results, col)
+                .and_then(|r| r.cell(mode, v))
+                .map(|c| format!("${:.2}\\pm{:.2}$", c.mean, c.std))
+                .unwrap_or_else(|| "--".into());
+            let paper = paper_row
+                .map(|r| {
+                    let (m, sd) = PAPER[r][col];
+                    format!(" {{\\color{{gray}}\\scriptsize ${m:.2}\\pm{sd:.2}$}}")
+                })
+                .unwrap_or_default();
+            s.push_str(&format!(" & {ours}{paper}"));
+        }
+        s.push_str(" \\\\\n");
+    }
+    s.push_str("\\bottomrule\n\\end{tabular}\n");
+    s
+}
+
+/// `irgail table`.
+pub fn run(args: &TableArgs) -> Result<()> {
+    let results = args
+        .dirs
+        .iter()
+        .map(|d| {
+            let p = d.join("results.json");
+            let text = std::fs::read_to_string(&p).with_context(|| {
+                format!(
+                    "cannot read {} (run `irgail experiment --out {}` first)",
+                    p.display(),
+                    d.display()
+                )
+            })?;
+            serde_json::from_str::<Results>(&text)
+                .with_context(|| format!("{} is not an experiment's results", p.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if args.format != Some(Format::Latex) {
+        println!("{}", markdown(&results));
+    }
+    if args.format != Some(Format::Markdown) {
+        println!("{}", latex(&results));
+    }
+    Ok(())
+}
