@@ -73,6 +73,7 @@ fn gail_imitates_a_pd_controller_on_the_point_mass() {
     .return_mean_std()
     .0;
     let score = (r - r_random) / (r_expert - r_random);
+    eprintln!("GAIL on the point mass: learner {r:.2}, expert {r_expert:.2}, random {r_random:.2}, normalised {score:.3}");
     assert!(
         score > 0.8,
         "normalised return {score:.3} (learner {r:.1}, expert {r_expert:.1}, random {r_random:.1})"

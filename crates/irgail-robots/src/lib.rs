@@ -15,6 +15,7 @@ pub mod error;
 pub mod family;
 pub mod keypoints;
 pub mod mjcf;
+pub mod render;
 pub mod sampling;
 mod task;
 

@@ -85,7 +85,7 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
         Budget::Smoke => (
             if pendulum { 80_000 } else { 100_000 },
             if pendulum { 30_000 } else { 50_000 },
-            1_000,
+            400,
             1,
             5,
         ),

@@ -1,0 +1,99 @@
+//! The experiment pipeline end to end at the smoke budget: killed in the middle and started
+//! again, it resumes without redoing finished stages, and it produces a table with every cell
+//! of its column filled.
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+
+fn experiment(out: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_irgail"));
+    c.args([
+        "experiment",
+        "--budget",
+        "smoke",
+        "--seeds",
+        "1",
+        "--quiet",
+        "--out",
+    ])
+    .arg(out)
+    .env_remove("RUST_BACKTRACE");
+    c
+}
+
+fn mtime(p: &Path) -> SystemTime {
+    std::fs::metadata(p).unwrap().modified().unwrap()
+}
+
+#[test]
+fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
+    let out = std::env::temp_dir().join(format!("irgail-experiment-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    // First session: killed as soon as the second imitation run has written a checkpoint.
+    let victim = out.join("runs/int_0/tpil/seed_1");
+    let mut child = experiment(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while !victim.join("checkpoint.json").exists() {
+        assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+        assert!(t.elapsed() < Duration::from_secs(1200), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let first = out.join("runs/int_0/gail/seed_1/result.json");
+    assert!(first.exists(), "the first run finished before the kill");
+    assert!(!victim.join("result.json").exists(), "killed mid-run");
+    let kept = [
+        out.join("experts/expert_0/policy.json"),
+        out.join("experts/expert_3/policy.json"),
+        out.join("data/demos.safetensors"),
+        out.join("repr/full/repr.json"),
+        out.join("repr/no_mi_grad/repr.json"),
+        first.clone(),
+    ];
+    let before: Vec<SystemTime> = kept.iter().map(|p| mtime(p)).collect();
+
+    // Second session: completes.
+    let o = experiment(&out).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for (p, t) in kept.iter().zip(&before) {
+        assert_eq!(mtime(p), *t, "{} was redone", p.display());
+    }
+    // The interrupted run resumed: its log has every update exactly once, in order.
+    let log = std::fs::read_to_string(victim.join("progress.csv")).unwrap();
+    let updates: Vec<usize> = log
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(updates, (1..=updates.len()).collect::<Vec<_>>());
+    assert_eq!(updates.len(), 15, "30k steps in 2048-step iterations");
+
+    // The table: the IPend (K) column filled in all ten rows with finite scores.
+    let rows: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("| Int.") || l.starts_with("| Ext."))
+        .collect();
+    assert_eq!(rows.len(), 10, "{stdout}");
+    for row in rows {
+        let cell = row.split('|').nth(3).unwrap().trim();
+        let mean: f64 = cell.split('±').next().unwrap().parse().unwrap_or_else(|_| {
+            panic!("empty cell in: {row}");
+        });
+        assert!(mean.is_finite() && mean > -1.0 && mean < 1.5, "{row}");
+    }
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(results["runs"].as_array().unwrap().len(), 10);
+    assert!((results["reference"]["expert_return"].as_f64().unwrap() - 1000.0).abs() < 200.0);
+    let _ = std::fs::remove_dir_all(&out);
+}
