@@ -8,6 +8,7 @@ mod demo;
 mod evaluate;
 mod experiment;
 mod expert;
+mod figures;
 mod imitate;
 mod plot;
 mod progress;
@@ -76,6 +77,13 @@ enum Command {
     Experiment(experiment::ExperimentArgs),
     /// Print experiments' results in the layout of the paper's Table 1 (Markdown and LaTeX).
     Table(table::TableArgs),
+    /// A robot in a given state, or a filmstrip of a policy's rollout, as PNG.
+    Render(figures::render_cmd::RenderArgs),
+    /// Figures of an experiment: coupling, latent, curves.
+    #[command(subcommand)]
+    Figure(figures::FigureCommand),
+    /// A Markdown + PNG report of an experiment: table, curves, latent and coupling figures, settings.
+    Report(figures::ReportArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -111,6 +119,9 @@ fn main() {
         Command::Imitate(a) => imitate::run(&a),
         Command::Experiment(a) => experiment::main(&a),
         Command::Table(a) => table::run(&a),
+        Command::Render(a) => figures::render_cmd::run(&a),
+        Command::Figure(c) => figures::run(&c),
+        Command::Report(a) => figures::report(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
     };
     if let Err(e) = result {

@@ -1,6 +1,6 @@
 //! The experiment pipeline end to end at the smoke budget: killed in the middle and started
-//! again, it resumes without redoing finished stages, and it produces a table with every cell
-//! of its column filled.
+//! again, it resumes without redoing finished stages, it produces a table with every cell of its
+//! column filled, and its report has the figures.
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime};
@@ -95,5 +95,36 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(results["runs"].as_array().unwrap().len(), 10);
     assert!((results["reference"]["expert_return"].as_f64().unwrap() - 1000.0).abs() < 200.0);
+
+    // The report: table, three figures that are not blank, settings.
+    let o = Command::new(env!("CARGO_BIN_EXE_irgail"))
+        .args(["report", "--experiment"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    for needle in [
+        "## Table",
+        "| Int. | IR-GAIL |",
+        "curves.png",
+        "latent.png",
+        "coupling.png",
+        "## Settings",
+    ] {
+        assert!(md.contains(needle), "report.md lacks {needle}");
+    }
+    for png in ["curves", "latent", "coupling"] {
+        let img = tiny_skia::Pixmap::load_png(out.join(format!("report/{png}.png"))).unwrap();
+        let colours: std::collections::HashSet<[u8; 4]> = img
+            .pixels()
+            .iter()
+            .map(|p| [p.red(), p.green(), p.blue(), p.alpha()])
+            .collect();
+        assert!(
+            img.width() > 500 && colours.len() > 5,
+            "{png}.png looks blank"
+        );
+    }
     let _ = std::fs::remove_dir_all(&out);
 }
