@@ -3,6 +3,7 @@
 //! Run without arguments for the built-in default job (the smoke experiment on
 //! inverted_pendulum with keypoint observations, 3 seeds); `irgail --help` lists the commands.
 mod bench_env;
+mod bench_repr;
 mod collect;
 mod demo;
 mod evaluate;
@@ -93,6 +94,8 @@ enum Command {
 enum BenchCommand {
     /// Env step against raw mj_step, and the vectorised env on 2 threads against 1.
     Env(bench_env::BenchEnvArgs),
+    /// Representation training steps per second on a dataset.
+    Repr(bench_repr::BenchReprArgs),
 }
 
 fn main() {
@@ -123,6 +126,7 @@ fn main() {
         Command::Figure(c) => figures::run(&c),
         Command::Report(a) => figures::report(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
+        Command::Bench(BenchCommand::Repr(a)) => bench_repr::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -2,7 +2,7 @@
 //! and LaTeX, with the paper's numbers beside ours and the ablation rows below.
 use crate::experiment::results::Results;
 use crate::experiment::{Mode, Variant};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use irgail_robots::{Family, ObsMode};
 use std::path::PathBuf;
 
@@ -169,11 +169,12 @@ pub fn markdown(results: &[Results]) -> String {
     s.push_str(&format!("\nCells: ours as mean ± std of the normalised return over seeds × targets; the paper's Table 1 in parentheses. The paper's ablation: {PAPER_NO_DYN}.\n"));
     for r in results {
         s.push_str(&format!(
-            "\n{} ({}), budget {}, {} seed(s): R_expert {:.1}, R_random {} (int.) / {} (ext.); {}.",
+            "\n{} ({}), budget {}, {} seed(s), {} runs: R_expert {:.1}, R_random {} (int.) / {} (ext.); {}.",
             r.family,
             r.obs,
             r.budget,
             r.seeds,
+            r.runs.len(),
             r.reference.expert_return,
             fmt_list(&r.reference.random_interpolation),
             fmt_list(&r.reference.random_extrapolation),
@@ -233,22 +234,35 @@ pub fn latex(results: &[Results]) -> String {
 
 /// `irgail table`.
 pub fn run(args: &TableArgs) -> Result<()> {
-    let results = args
-        .dirs
-        .iter()
-        .map(|d| {
-            let p = d.join("results.json");
-            let text = std::fs::read_to_string(&p).with_context(|| {
-                format!(
-                    "cannot read {} (run `irgail experiment --out {}` first)",
-                    p.display(),
-                    d.display()
-                )
-            })?;
-            serde_json::from_str::<Results>(&text)
-                .with_context(|| format!("{} is not an experiment's results", p.display()))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let mut results = Vec::new();
+    for d in &args.dirs {
+        let p = d.join("results.json");
+        if let Ok(text) = std::fs::read_to_string(&p) {
+            results.push(
+                serde_json::from_str::<Results>(&text)
+                    .with_context(|| format!("{} is not an experiment's results", p.display()))?,
+            );
+            continue;
+        }
+        // Not finished: the runs done so far.
+        match crate::experiment::partial_results(d)? {
+            Some(r) => {
+                let planned = r.seeds as usize * 2 * crate::experiment::Variant::ALL.len();
+                eprintln!(
+                    "{}: unfinished; {} runs done (of {} per target): the table shows those",
+                    d.display(),
+                    r.runs.len(),
+                    planned
+                );
+                results.push(r);
+            }
+            None => bail!(
+                "{} has no results yet (run `irgail experiment --out {}` first)",
+                d.display(),
+                d.display()
+            ),
+        }
+    }
     if args.format != Some(Format::Latex) {
         println!("{}", markdown(&results));
     }

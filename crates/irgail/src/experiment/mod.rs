@@ -347,13 +347,13 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
         }
         // Reference returns.
         let reference = reference(&out, &s)?;
-        // Imitation runs.
+        // Imitation runs, seed by seed: a stopped experiment has every cell for its first seeds.
         let mut records = Vec::new();
         let mut k = 0;
-        for mode in [Mode::Interpolation, Mode::Extrapolation] {
-            for (t, target) in s.targets(mode).iter().enumerate() {
-                for v in Variant::ALL {
-                    for seed in 1..=s.seeds {
+        for seed in 1..=s.seeds {
+            for mode in [Mode::Interpolation, Mode::Extrapolation] {
+                for (t, target) in s.targets(mode).iter().enumerate() {
+                    for v in Variant::ALL {
                         k += 1;
                         say(format!(
                             "stage 4/4: run {k}/{n_runs}: {} on {} target {} ({target}), seed {seed}",
@@ -361,25 +361,7 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
                             mode.key(),
                             t + 1
                         ));
-                        let a = ImitateArgs {
-                            method: v.method(),
-                            robot: robot_args(target, s.obs),
-                            data: data.clone(),
-                            repr: v.repr().map(|r| out.join("repr").join(r)),
-                            steps: p.imitation_steps,
-                            seed,
-                            out: out
-                                .join("runs")
-                                .join(format!("{}_{t}", mode.key()))
-                                .join(v.key())
-                                .join(format!("seed_{seed}")),
-                            preset: p.preset.clone(),
-                            sets: s.sets.clone(),
-                            disc_sets: vec![],
-                            eval_episodes: p.eval_episodes,
-                            checkpoint_every: 10,
-                            quiet: args.quiet,
-                        };
+                        let a = run_args(&out, &s, mode, t, v, seed, args.quiet);
                         let r = imitate::train(&a, Some(&overall))?;
                         records.push(RunRecord {
                             mode,
@@ -408,6 +390,78 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
     })();
     crate::progress::set_multi(None);
     result
+}
+
+/// The directory of one imitation run.
+pub fn run_dir(out: &Path, mode: Mode, t: usize, v: Variant, seed: u64) -> PathBuf {
+    out.join("runs")
+        .join(format!("{}_{t}", mode.key()))
+        .join(v.key())
+        .join(format!("seed_{seed}"))
+}
+
+fn run_args(
+    out: &Path,
+    s: &Setup,
+    mode: Mode,
+    t: usize,
+    v: Variant,
+    seed: u64,
+    quiet: bool,
+) -> ImitateArgs {
+    let p = &s.plan;
+    ImitateArgs {
+        method: v.method(),
+        robot: robot_args(&s.targets(mode)[t], s.obs),
+        data: out.join("data"),
+        repr: v.repr().map(|r| out.join("repr").join(r)),
+        steps: p.imitation_steps,
+        seed,
+        out: run_dir(out, mode, t, v, seed),
+        preset: p.preset.clone(),
+        sets: s.sets.clone(),
+        disc_sets: vec![],
+        eval_episodes: p.eval_episodes,
+        checkpoint_every: 10,
+        quiet,
+    }
+}
+
+/// The results of the runs of `out` that have finished (an experiment still running, or stopped):
+/// `None` before the reference returns exist.
+pub fn partial_results(out: &Path) -> Result<Option<Results>> {
+    let s: Setup = serde_json::from_str(
+        &std::fs::read_to_string(out.join("experiment.json"))
+            .with_context(|| format!("{} is not an experiment directory", out.display()))?,
+    )?;
+    let Ok(text) = std::fs::read_to_string(out.join("reference.json")) else {
+        return Ok(None);
+    };
+    let reference: Reference = serde_json::from_str(&text)?;
+    let mut records = Vec::new();
+    for seed in 1..=s.seeds {
+        for mode in [Mode::Interpolation, Mode::Extrapolation] {
+            for t in 0..s.targets(mode).len() {
+                for v in Variant::ALL {
+                    let dir = run_dir(out, mode, t, v, seed);
+                    let Ok(text) = std::fs::read_to_string(dir.join("result.json")) else {
+                        continue;
+                    };
+                    let r: imitate::RunResult = serde_json::from_str(&text)?;
+                    records.push(RunRecord {
+                        mode,
+                        target: t,
+                        variant: v,
+                        seed,
+                        return_mean: r.return_mean,
+                        normalized: reference.normalize(mode, t, r.return_mean),
+                        dir: dir.strip_prefix(out).unwrap_or(&dir).display().to_string(),
+                    });
+                }
+            }
+        }
+    }
+    Ok(Some(Results::new(&s, reference, records, f64::NAN)))
 }
 
 fn reference(out: &Path, s: &Setup) -> Result<Reference> {

@@ -159,15 +159,15 @@ pub fn draw(
 mod tests {
     use super::*;
 
-    /// Points spread along (1, 1)/√2 with a little noise along (1, −1): the first principal
-    /// direction is ±(0.7071, 0.7071).
+    /// Points spread along (1, 1)/√2 with a little spread along (1, −1), uncorrelated: the
+    /// principal directions are ±(0.7071, 0.7071) and ±(0.7071, −0.7071).
     #[test]
     fn pca_finds_the_main_direction() {
-        let x: Vec<f32> = (0..50)
-            .flat_map(|i| {
-                let t = i as f32 - 25.0;
-                let e = if i % 2 == 0 { 0.1 } else { -0.1 };
-                [t + e, t - e]
+        // t ∈ [−25, 25], e = ±0.1 by |t|'s parity: Σ t·e = 0, so (1, 1) and (1, −1) are exact.
+        let x: Vec<f32> = (-25i32..=25)
+            .flat_map(|t| {
+                let e = if t.abs() % 2 == 0 { 0.1 } else { -0.1 };
+                [t as f32 + e, t as f32 - e]
             })
             .collect();
         let (dirs, proj) = pca(&x, 2, 2);
@@ -176,7 +176,7 @@ mod tests {
                 && (dirs[0][1].abs() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-4
         );
         assert!((dirs[0][0] * dirs[1][0] + dirs[0][1] * dirs[1][1]).abs() < 1e-6);
-        assert_eq!(proj.len(), 100);
+        assert_eq!(proj.len(), 102);
     }
 
     #[test]
