@@ -9,6 +9,7 @@
 pub mod adam;
 pub mod checkpoint;
 pub mod error;
+pub mod fast_exp;
 pub mod fast_tanh;
 pub mod gae;
 pub mod linear_op;

@@ -1,5 +1,5 @@
-//! A fully connected layer (y = x·Wᵀ + b, optionally followed by tanh) as one candle op with a
-//! hand-written backward pass, both on the `gemm` kernels candle itself uses.
+//! A fully connected layer (y = x·Wᵀ + b, optionally followed by tanh, ReLU or ELU) as one candle
+//! op with a hand-written backward pass, both on the `gemm` kernels candle itself uses.
 //!
 //! Composed from candle's ops a layer is a transpose, a matmul, a broadcast add (whose backward
 //! is a strided reduction) and a tanh: four graph nodes forward and more backward, each with
@@ -8,10 +8,25 @@
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 use gemm::{gemm, Parallelism};
 
-/// The layer op; `tanh` fuses the activation.
+/// An activation fused into the layer. Each one's derivative is a function of its output y,
+/// which is all the backward pass keeps: tanh 1 − y², ReLU [y > 0], ELU (α = 1) 1 if y > 0 else
+/// y + 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fused {
+    /// None (a plain affine layer).
+    Identity,
+    /// tanh (the fast rational approximation of `fast_tanh`).
+    Tanh,
+    /// max(0, x).
+    Relu,
+    /// x if x > 0 else eˣ − 1.
+    Elu,
+}
+
+/// The layer op with its fused activation.
 pub struct LinearOp {
-    /// Apply tanh to the output.
-    pub tanh: bool,
+    /// The activation applied to the output.
+    pub act: Fused,
 }
 
 fn contiguous<'a>(s: &'a CpuStorage, l: &Layout) -> candle_core::Result<&'a [f32]> {
@@ -108,9 +123,14 @@ impl CustomOp3 for LinearOp {
                 *v += bias;
             }
         }
-        if self.tanh {
-            let pre = y.clone();
-            crate::fast_tanh::tanh_slice(&pre, &mut y);
+        match self.act {
+            Fused::Identity => {}
+            Fused::Tanh => {
+                let pre = y.clone();
+                crate::fast_tanh::tanh_slice(&pre, &mut y);
+            }
+            Fused::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
+            Fused::Elu => crate::fast_exp::elu_in_place(&mut y),
         }
         Ok((CpuStorage::F32(y), Shape::from((batch, out))))
     }
@@ -126,10 +146,22 @@ impl CustomOp3 for LinearOp {
         let (batch, inp) = x.dims2()?;
         let out = w.dims2()?.0;
         let mut dz = grad.flatten_all()?.to_vec1::<f32>()?;
-        if self.tanh {
+        if self.act != Fused::Identity {
             let y = res.flatten_all()?.to_vec1::<f32>()?;
-            for (g, y) in dz.iter_mut().zip(&y) {
-                *g *= 1.0 - y * y;
+            let act = self.act;
+            for (g, &y) in dz.iter_mut().zip(&y) {
+                *g *= match act {
+                    Fused::Tanh => 1.0 - y * y,
+                    Fused::Relu => f32::from(y > 0.0),
+                    Fused::Elu => {
+                        if y > 0.0 {
+                            1.0
+                        } else {
+                            y + 1.0
+                        }
+                    }
+                    Fused::Identity => 1.0,
+                };
             }
         }
         let (xv, wv) = (
@@ -157,18 +189,23 @@ impl CustomOp3 for LinearOp {
     }
 }
 
-/// y = x·Wᵀ + b (then tanh if `tanh`) for `x [B, I]`, `w [O, I]`, `b [O]`: the fused op on CPU
-/// f32, candle's composed ops elsewhere.
+/// y = x·Wᵀ + b (then tanh if `tanh`) for `x [B, I]`, `w [O, I]`, `b [O]`.
 pub fn linear(x: &Tensor, w: &Tensor, b: &Tensor, tanh: bool) -> candle_core::Result<Tensor> {
+    linear_act(x, w, b, if tanh { Fused::Tanh } else { Fused::Identity })
+}
+
+/// y = act(x·Wᵀ + b): the fused op on CPU f32, candle's composed ops elsewhere.
+pub fn linear_act(x: &Tensor, w: &Tensor, b: &Tensor, act: Fused) -> candle_core::Result<Tensor> {
     if x.device().is_cpu() && x.dtype() == candle_core::DType::F32 {
         x.contiguous()?
-            .apply_op3(&w.contiguous()?, &b.contiguous()?, LinearOp { tanh })
+            .apply_op3(&w.contiguous()?, &b.contiguous()?, LinearOp { act })
     } else {
         let y = x.matmul(&w.t()?)?.broadcast_add(b)?;
-        if tanh {
-            y.tanh()
-        } else {
-            Ok(y)
+        match act {
+            Fused::Identity => Ok(y),
+            Fused::Tanh => y.tanh(),
+            Fused::Relu => y.relu(),
+            Fused::Elu => y.elu(1.0),
         }
     }
 }
@@ -189,7 +226,7 @@ mod tests {
                 .collect::<Vec<_>>()
         };
         let (bsz, i, o) = (7, 5, 3);
-        for tanh in [false, true] {
+        for act in [Fused::Identity, Fused::Tanh, Fused::Relu, Fused::Elu] {
             let (xv, wv, bv, up) = (r(bsz * i), r(o * i), r(o), r(bsz * o));
             let mk = |v: &Vec<f32>, s: &[usize]| {
                 Var::from_tensor(&Tensor::from_vec(v.clone(), s, &dev).unwrap()).unwrap()
@@ -197,16 +234,19 @@ mod tests {
             let (x1, w1, b1) = (mk(&xv, &[bsz, i]), mk(&wv, &[o, i]), mk(&bv, &[o]));
             let (x2, w2, b2) = (mk(&xv, &[bsz, i]), mk(&wv, &[o, i]), mk(&bv, &[o]));
             let upstream = Tensor::from_vec(up, (bsz, o), &dev).unwrap();
-            let fused = linear(x1.as_tensor(), w1.as_tensor(), b1.as_tensor(), tanh).unwrap();
+            let fused = linear_act(x1.as_tensor(), w1.as_tensor(), b1.as_tensor(), act).unwrap();
             let mut composed = x2
                 .as_tensor()
                 .matmul(&w2.as_tensor().t().unwrap())
                 .unwrap()
                 .broadcast_add(b2.as_tensor())
                 .unwrap();
-            if tanh {
-                composed = composed.tanh().unwrap();
-            }
+            composed = match act {
+                Fused::Identity => composed,
+                Fused::Tanh => composed.tanh().unwrap(),
+                Fused::Relu => composed.relu().unwrap(),
+                Fused::Elu => composed.elu(1.0).unwrap(),
+            };
             let g1 = fused
                 .mul(&upstream)
                 .unwrap()
@@ -228,7 +268,7 @@ mod tests {
                 );
                 a.len() == b.len() && a.iter().zip(&b).all(|(p, q)| (p - q).abs() < 1e-5)
             };
-            assert!(close(&fused, &composed), "values, tanh {tanh}");
+            assert!(close(&fused, &composed), "values, {act:?}");
             for ((v1, v2), name) in [(&x1, &x2), (&w1, &w2), (&b1, &b2)]
                 .into_iter()
                 .zip(["dx", "dW", "db"])
@@ -238,7 +278,7 @@ mod tests {
                         g1.get(v1.as_tensor()).unwrap(),
                         g2.get(v2.as_tensor()).unwrap()
                     ),
-                    "{name}, tanh {tanh}"
+                    "{name}, {act:?}"
                 );
             }
         }

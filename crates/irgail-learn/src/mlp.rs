@@ -1,4 +1,5 @@
 //! Multi-layer perceptrons with orthogonal initialisation (as CleanRL and SB3 initialise PPO).
+use crate::linear_op::Fused;
 use crate::Result;
 use candle_core::{DType, Device, Tensor, Var};
 use candle_nn::VarMap;
@@ -16,16 +17,6 @@ pub enum Activation {
     Relu,
     /// exp(x) − 1 below zero, x above.
     Elu,
-}
-
-impl Activation {
-    fn apply(self, x: &Tensor) -> Result<Tensor> {
-        Ok(match self {
-            Activation::Tanh => crate::fast_tanh::tanh(x)?,
-            Activation::Relu => x.relu()?,
-            Activation::Elu => x.elu(1.0)?,
-        })
-    }
 }
 
 /// A `rows × cols` matrix with orthonormal rows (rows ≤ cols) or columns (rows > cols), times
@@ -126,15 +117,16 @@ impl Mlp {
         let mut h = x.clone();
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
-            let hidden = i < last;
-            if hidden && self.act == Activation::Tanh {
-                h = crate::linear_op::linear(&h, w, b, true)?;
-            } else {
-                h = crate::linear_op::linear(&h, w, b, false)?;
-                if hidden {
-                    h = self.act.apply(&h)?;
+            let act = if i < last {
+                match self.act {
+                    Activation::Tanh => Fused::Tanh,
+                    Activation::Relu => Fused::Relu,
+                    Activation::Elu => Fused::Elu,
                 }
-            }
+            } else {
+                Fused::Identity
+            };
+            h = crate::linear_op::linear_act(&h, w, b, act)?;
         }
         Ok(h)
     }
