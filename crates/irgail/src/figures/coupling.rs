@@ -74,6 +74,51 @@ pub fn grid(frames: &[Vec<Pixmap>], scale: f32, gap: u32) -> Option<Pixmap> {
     Some(out)
 }
 
+/// `grid` with a label column on the left, one label per row (text drawn with plotters).
+pub fn labelled(grid: &Pixmap, rows: usize, labels: &[String], width: u32) -> Option<Pixmap> {
+    use plotters::prelude::*;
+    crate::plot::fonts();
+    let h = grid.height();
+    let mut buf = vec![255u8; (width * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, h)).into_drawing_area();
+        let row_h = h as f32 / rows.max(1) as f32;
+        for (r, label) in labels.iter().enumerate().take(rows) {
+            let y = (r as f32 * row_h + row_h / 2.0) as i32 - 18;
+            for (k, line) in label.split('\n').enumerate() {
+                root.draw_text(
+                    line,
+                    &("sans-serif", 15).into_font().color(&BLACK),
+                    (8, y + 20 * k as i32),
+                )
+                .ok()?;
+            }
+        }
+        root.present().ok()?;
+    }
+    let mut out = Pixmap::new(width + grid.width(), h)?;
+    out.fill(tiny_skia::Color::WHITE);
+    for (i, px) in out.pixels_mut().iter_mut().enumerate() {
+        let (x, y) = (
+            i as u32 % (width + grid.width()),
+            i as u32 / (width + grid.width()),
+        );
+        if x < width {
+            let k = ((y * width + x) * 3) as usize;
+            *px = tiny_skia::ColorU8::from_rgba(buf[k], buf[k + 1], buf[k + 2], 255).premultiply();
+        }
+    }
+    out.draw_pixmap(
+        width as i32,
+        0,
+        grid.as_ref(),
+        &PixmapPaint::default(),
+        Transform::identity(),
+        None,
+    );
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

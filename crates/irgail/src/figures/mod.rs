@@ -88,7 +88,7 @@ pub fn coupling_figure(dir: &Path, out: &Path, groups: usize, steps: usize) -> R
     for mode in [Mode::Interpolation, Mode::Extrapolation] {
         for (t, c) in s.targets(mode).iter().enumerate() {
             robots.push((
-                format!("{} target {t} (IR-GAIL, seed 1)", mode.key()),
+                format!("{} target {t} (IR-GAIL seed 1)", mode.key()),
                 c.clone(),
                 dir.join(format!("runs/{}_{t}/irgail/seed_1", mode.key())),
             ));
@@ -120,7 +120,21 @@ pub fn coupling_figure(dir: &Path, out: &Path, groups: usize, steps: usize) -> R
             .collect::<Result<Vec<_>, _>>()?;
         frames.push(row);
     }
-    let pm = coupling::grid(&frames, 0.5, 6).context("nothing to draw")?;
+    let grid = coupling::grid(&frames, 0.5, 6).context("nothing to draw")?;
+    let labels: Vec<String> = robots
+        .iter()
+        .map(|(n, c, _)| {
+            let short: Vec<String> = s
+                .family
+                .params()
+                .iter()
+                .zip(c.values())
+                .map(|(p, v)| format!("{} {v:.2}", p.name))
+                .collect();
+            format!("{n}\n{}", short.join(", "))
+        })
+        .collect();
+    let pm = coupling::labelled(&grid, frames.len(), &labels, 260).context("label column")?;
     pm.save_png(out)
         .with_context(|| format!("cannot write {}", out.display()))?;
     Ok(robots.iter().map(|(n, c, _)| format!("{n}: {c}")).collect())
