@@ -247,12 +247,10 @@ pub fn run(args: &TableArgs) -> Result<()> {
         // Not finished: the runs done so far.
         match crate::experiment::partial_results(d)? {
             Some(r) => {
-                let planned = r.seeds as usize * 2 * crate::experiment::Variant::ALL.len();
                 eprintln!(
-                    "{}: unfinished; {} runs done (of {} per target): the table shows those",
+                    "{}: unfinished; the table shows the {} runs done so far",
                     d.display(),
-                    r.runs.len(),
-                    planned
+                    r.runs.len()
                 );
                 results.push(r);
             }
