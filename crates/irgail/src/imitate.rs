@@ -48,6 +48,16 @@ impl std::fmt::Display for Method {
     }
 }
 
+/// What IR-GAIL's discriminator sees of the encoders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum LatentInput {
+    /// Posterior samples, fresh every iteration.
+    Sample,
+    /// Posterior means.
+    Mean,
+}
+
 /// Options of `irgail imitate`.
 #[derive(clap::Args, Clone)]
 pub struct ImitateArgs {
@@ -81,6 +91,10 @@ pub struct ImitateArgs {
     /// Discriminator setting overrides, `field=value` (repeatable), e.g. --disc updates=5.
     #[arg(long = "disc")]
     pub disc_sets: Vec<String>,
+    /// IR-GAIL's discriminator input: posterior samples of the encoders (the default, where the
+    /// representation is invariant) or their means.
+    #[arg(long, default_value = "sample")]
+    pub latent: LatentInput,
     /// Evaluation episodes of the final policy (deterministic).
     #[arg(long, default_value_t = 10)]
     pub eval_episodes: usize,
@@ -234,6 +248,7 @@ struct ImitationInfo {
     method: Method,
     data: String,
     repr: Option<String>,
+    latent: Option<LatentInput>,
     disc: DiscConfig,
 }
 
@@ -271,7 +286,10 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
                 .repr
                 .as_ref()
                 .context("IR-GAIL needs --repr DIR (from irgail train-repr)")?;
-            Featurizer::Latent(Box::new(load_repr(dir, family, obs)?))
+            Featurizer::Latent {
+                model: Box::new(load_repr(dir, family, obs)?),
+                sample: args.latent == LatentInput::Sample,
+            }
         }
         _ => {
             let env = RobotEnv::new(&config, obs)?;
@@ -291,6 +309,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
         method: args.method,
         data: args.data.display().to_string(),
         repr: args.repr.as_ref().map(|p| p.display().to_string()),
+        latent: (args.method == Method::Irgail).then_some(args.latent),
         disc: disc_cfg.clone(),
     };
     let run = RunInfo {

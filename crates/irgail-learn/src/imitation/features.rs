@@ -2,6 +2,8 @@
 //! representation module's (z_s, z_a) for IR-GAIL.
 use crate::repr::ReprModel;
 use crate::{LearnError, Result};
+use rand::Rng;
+use rand_distr::StandardNormal;
 
 /// Maps (s, a, c) rows to discriminator feature rows.
 pub enum Featurizer {
@@ -12,9 +14,19 @@ pub enum Featurizer {
         /// Action dimension.
         act_dim: usize,
     },
-    /// (mean of Φ_s(s, c), mean of Φ_a(a, c)) of a frozen representation module (IR-GAIL).
-    /// Choice: the encoders' means, not samples, so that a transition's reward is deterministic.
-    Latent(Box<ReprModel>),
+    /// (z_s, z_a) from a frozen representation module's encoders Φ_s(s, c), Φ_a(a, c) (IR-GAIL):
+    /// samples of the posteriors when `sample`, their means otherwise.
+    ///
+    /// Choice: samples by default. The invariance is trained and measured on samples (MINE and
+    /// the probe see reparameterised z); the means still carry c (a probe reads c from them, see
+    /// docs/representation.md), and a discriminator on means told the target's encodings from the
+    /// experts' with accuracy ≈ 1 (reward → 0) in our first IDP experiment.
+    Latent {
+        /// The module.
+        model: Box<ReprModel>,
+        /// Draw z from the posteriors (fresh noise on every call).
+        sample: bool,
+    },
 }
 
 impl Featurizer {
@@ -22,7 +34,7 @@ impl Featurizer {
     pub fn input_dims(&self) -> (usize, usize) {
         match self {
             Featurizer::Raw { obs_dim, act_dim } => (*obs_dim, *act_dim),
-            Featurizer::Latent(m) => (m.dims.0, m.dims.1),
+            Featurizer::Latent { model: m, .. } => (m.dims.0, m.dims.1),
         }
     }
 
@@ -30,13 +42,19 @@ impl Featurizer {
     pub fn dim(&self) -> usize {
         match self {
             Featurizer::Raw { obs_dim, act_dim } => obs_dim + act_dim,
-            Featurizer::Latent(m) => m.cfg.z_state + m.cfg.z_action,
+            Featurizer::Latent { model: m, .. } => m.cfg.z_state + m.cfg.z_action,
         }
     }
 
+    /// Whether rows are random (sampled latents): then they are drawn anew for every use.
+    pub fn is_stochastic(&self) -> bool {
+        matches!(self, Featurizer::Latent { sample: true, .. })
+    }
+
     /// Feature rows of `n` transitions: states `s [n, obs]`, actions `a [n, act]`, the
-    /// configuration of each row's robot `c [n, cfg]` (ignored by `Raw`).
-    pub fn rows(&self, s: &[f32], a: &[f32], c: &[f32]) -> Result<Vec<f32>> {
+    /// configuration of each row's robot `c [n, cfg]` (ignored by `Raw`); `rng` draws the
+    /// latent samples.
+    pub fn rows(&self, s: &[f32], a: &[f32], c: &[f32], rng: &mut impl Rng) -> Result<Vec<f32>> {
         let (od, ad) = self.input_dims();
         let n = s.len() / od.max(1);
         if s.len() != n * od || a.len() != n * ad {
@@ -52,9 +70,14 @@ impl Featurizer {
                 .zip(a.chunks(ad))
                 .flat_map(|(s, a)| s.iter().chain(a).copied())
                 .collect()),
-            Featurizer::Latent(m) => {
-                let zs = m.encode_states(s, c)?;
-                let za = m.encode_actions(a, c)?;
+            Featurizer::Latent { model: m, sample } => {
+                let (mut zs, ss) = m.state_posteriors(s, c)?;
+                let (mut za, sa) = m.action_posteriors(a, c)?;
+                if *sample {
+                    for (z, sd) in zs.iter_mut().zip(&ss).chain(za.iter_mut().zip(&sa)) {
+                        *z += sd * rng.sample::<f32, _>(StandardNormal);
+                    }
+                }
                 let (ds, da) = (m.cfg.z_state, m.cfg.z_action);
                 Ok(zs
                     .chunks(ds)

@@ -54,6 +54,7 @@ pub struct Imitator<E: Env> {
     /// The discriminator.
     pub disc: Discriminator,
     featurizer: Featurizer,
+    expert_data: ExpertData,
     expert: Vec<f32>,
     expert_domains: Vec<u32>,
     negatives: Option<(Vec<f32>, Vec<u32>)>,
@@ -97,7 +98,11 @@ impl<E: Env> Imitator<E> {
                 format!("the features have {} columns", featurizer.dim()),
             ));
         }
-        let feats = |d: &ExpertData| featurizer.rows(&d.s, &d.a, &d.c);
+        let mut rng = match seed_or_state {
+            Ok(seed) => Pcg32::seed_from_u64(seed ^ 0xd15c),
+            Err(state) => state,
+        };
+        let mut feats = |d: &ExpertData| featurizer.rows(&d.s, &d.a, &d.c, &mut rng);
         let expert_rows = feats(expert)?;
         if expert_rows.is_empty() {
             return Err(LearnError::config(
@@ -114,15 +119,13 @@ impl<E: Env> Imitator<E> {
             ppo,
             disc,
             featurizer,
+            expert_data: expert.clone(),
             expert: expert_rows,
             expert_domains: expert.domain.clone(),
             negatives,
             target_c,
             target_domain,
-            rng: match seed_or_state {
-                Ok(seed) => Pcg32::seed_from_u64(seed ^ 0xd15c),
-                Err(state) => state,
-            },
+            rng,
         })
     }
 
@@ -143,7 +146,12 @@ impl<E: Env> Imitator<E> {
         let c: Vec<f32> = (0..r.len())
             .flat_map(|_| self.target_c.iter().copied())
             .collect();
-        let agent = self.featurizer.rows(&s, &a, &c)?;
+        let agent = self.featurizer.rows(&s, &a, &c, &mut self.rng)?;
+        if self.featurizer.is_stochastic() {
+            // Fresh latent samples of the demonstrations every iteration.
+            let e = &self.expert_data;
+            self.expert = self.featurizer.rows(&e.s, &e.a, &e.c, &mut self.rng)?;
+        }
         let src = DiscBatchSource {
             expert: &self.expert,
             expert_domains: Some(&self.expert_domains),

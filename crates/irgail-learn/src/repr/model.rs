@@ -302,6 +302,30 @@ impl ReprModel {
             .to_vec1::<f32>()?)
     }
 
+    /// Mean and standard deviation of the state encoding of raw states `s [N, obs]`:
+    /// (`[N, z_s]`, `[N, z_s]`).
+    pub fn state_posteriors(&self, s: &[f32], c: &[f32]) -> Result<(Vec<f32>, Vec<f32>)> {
+        let n = self.check("states", s, self.dims.0, c)?;
+        let st = Tensor::from_vec(self.norm.0.apply(s), (n, self.dims.0), &self.device)?;
+        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
+        Self::moments(self.encode_state(&st, &ct)?)
+    }
+
+    /// Mean and standard deviation of the action encoding of raw actions `a [N, act]`.
+    pub fn action_posteriors(&self, a: &[f32], c: &[f32]) -> Result<(Vec<f32>, Vec<f32>)> {
+        let n = self.check("actions", a, self.dims.1, c)?;
+        let at = Tensor::from_vec(self.norm.1.apply(a), (n, self.dims.1), &self.device)?;
+        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
+        Self::moments(self.encode_action(&at, &ct)?)
+    }
+
+    fn moments(g: Gaussian) -> Result<(Vec<f32>, Vec<f32>)> {
+        Ok((
+            g.mean.flatten_all()?.to_vec1::<f32>()?,
+            (g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?,
+        ))
+    }
+
     /// Mean action representations of raw actions `a [N, act]`: `[N, z_a]`.
     pub fn encode_actions(&self, a: &[f32], c: &[f32]) -> Result<Vec<f32>> {
         let n = self.check("actions", a, self.dims.1, c)?;

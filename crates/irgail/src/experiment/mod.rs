@@ -421,6 +421,7 @@ fn run_args(
         preset: p.preset.clone(),
         sets: s.sets.clone(),
         disc_sets: vec![],
+        latent: imitate::LatentInput::Sample,
         eval_episodes: p.eval_episodes,
         checkpoint_every: 10,
         quiet,
