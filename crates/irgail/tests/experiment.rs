@@ -31,7 +31,7 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     let _ = std::fs::remove_dir_all(&out);
     // First session: killed as soon as the second imitation run has written a checkpoint.
     let victim = out.join("runs/int_0/tpil/seed_1");
-    let mut child = experiment(&out)
+    let mut child = experiment(&out, true)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -57,8 +57,8 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     ];
     let before: Vec<SystemTime> = kept.iter().map(|p| mtime(p)).collect();
 
-    // Second session: completes.
-    let o = experiment(&out).output().unwrap();
+    // Second session, with progress bars (stage bars inside the overall one): completes.
+    let o = experiment(&out, false).output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
         o.status.success(),

@@ -297,7 +297,7 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
                 checkpoint_every: 10,
                 quiet: args.quiet,
             };
-            multi.suspend(|| train_expert::train(&a, Some(&overall)))?;
+            train_expert::train(&a, Some(&overall))?;
         }
         // Data.
         let data = out.join("data");
@@ -316,7 +316,7 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
                 negative_steps: p.negative_steps,
                 seed: 0,
             };
-            multi.suspend(|| collect::run(&a))?;
+            collect::run(&a)?;
         }
         // Representations.
         for (name, extra) in [
@@ -343,7 +343,7 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
                 checkpoint_every: 500,
                 quiet: args.quiet,
             };
-            multi.suspend(|| train_repr::run(&a))?;
+            train_repr::run(&a)?;
         }
         // Reference returns.
         let reference = reference(&out, &s)?;
