@@ -5,19 +5,14 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime};
 
-fn experiment(out: &Path) -> Command {
+fn experiment(out: &Path, quiet: bool) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_irgail"));
-    c.args([
-        "experiment",
-        "--budget",
-        "smoke",
-        "--seeds",
-        "1",
-        "--quiet",
-        "--out",
-    ])
-    .arg(out)
-    .env_remove("RUST_BACKTRACE");
+    c.args(["experiment", "--budget", "smoke", "--seeds", "1", "--out"])
+        .arg(out)
+        .env_remove("RUST_BACKTRACE");
+    if quiet {
+        c.arg("--quiet");
+    }
     c
 }
 
