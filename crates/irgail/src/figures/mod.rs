@@ -131,7 +131,8 @@ pub fn coupling_figure(dir: &Path, out: &Path, groups: usize, steps: usize) -> R
                 .zip(c.values())
                 .map(|(p, v)| format!("{} {v:.2}", p.name))
                 .collect();
-            format!("{n}\n{}", short.join(", "))
+            let lines: Vec<String> = short.chunks(2).map(|c| c.join(", ")).collect();
+            format!("{n}\n{}", lines.join("\n"))
         })
         .collect();
     let pm = coupling::labelled(&grid, frames.len(), &labels, 260).context("label column")?;
