@@ -135,25 +135,8 @@ pub struct RunResult {
 
 /// Discriminator settings from `field=value` overrides.
 pub fn disc_config(sets: &[String]) -> Result<DiscConfig> {
-    let mut table = toml::Value::try_from(DiscConfig::default())?;
-    for s in sets {
-        let (k, v) = s
-            .split_once('=')
-            .with_context(|| format!("--disc {s}: expected field=value"))?;
-        let parsed: toml::Value = toml::from_str(&format!("x = {v}"))
-            .or_else(|_| toml::from_str(&format!("x = \"{v}\"")))
-            .with_context(|| format!("--disc {s}"))?;
-        let t = table.as_table_mut().expect("a table");
-        if !t.contains_key(k.trim()) {
-            bail!(
-                "--disc {s}: unknown field '{}'; fields: {}",
-                k.trim(),
-                t.keys().cloned().collect::<Vec<_>>().join(", ")
-            );
-        }
-        t.insert(k.trim().to_string(), parsed["x"].clone());
-    }
-    let cfg: DiscConfig = table.try_into().context("invalid discriminator settings")?;
+    let cfg: DiscConfig =
+        crate::overrides::apply(&DiscConfig::default(), sets, "--disc", "discriminator")?;
     cfg.validate()?;
     Ok(cfg)
 }

@@ -11,6 +11,7 @@ mod experiment;
 mod expert;
 mod figures;
 mod imitate;
+mod overrides;
 mod plot;
 mod progress;
 mod replay;

@@ -5,7 +5,7 @@
 //! restarted with the same options a killed run resumes from it, the CSV cut back to its step),
 //! and at the end `repr.{safetensors,json}` and `invariance.json` (the held-out report).
 use crate::expert::code_version;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use candle_core::Device;
 use irgail_core::dataset;
 use irgail_learn::repr::probe::report;
@@ -38,27 +38,8 @@ pub struct TrainReprArgs {
 }
 
 fn config(sets: &[String]) -> Result<ReprConfig> {
-    let mut table = toml::Value::try_from(ReprConfig::default())?;
-    for s in sets {
-        let (k, v) = s
-            .split_once('=')
-            .with_context(|| format!("--set {s}: expected field=value"))?;
-        let parsed: toml::Value = toml::from_str(&format!("x = {v}"))
-            .or_else(|_| toml::from_str(&format!("x = \"{v}\"")))
-            .with_context(|| format!("--set {s}"))?;
-        let t = table.as_table_mut().expect("a table");
-        if !t.contains_key(k.trim()) {
-            bail!(
-                "--set {s}: unknown field '{}'; fields: {}",
-                k.trim(),
-                t.keys().cloned().collect::<Vec<_>>().join(", ")
-            );
-        }
-        t.insert(k.trim().to_string(), parsed["x"].clone());
-    }
-    let cfg: ReprConfig = table
-        .try_into()
-        .context("invalid representation settings")?;
+    let cfg: ReprConfig =
+        crate::overrides::apply(&ReprConfig::default(), sets, "--set", "representation")?;
     cfg.validate()?;
     Ok(cfg)
 }

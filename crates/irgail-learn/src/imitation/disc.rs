@@ -15,6 +15,7 @@ use super::DiscConfig;
 use crate::adam::Adam;
 use crate::mlp::{Activation, Mlp};
 use crate::normalize::RunningMeanStd;
+use crate::repr::train::named_vars as named;
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor, D};
 use candle_nn::VarMap;
@@ -363,15 +364,6 @@ fn bce_loss_value(le: &[f32], la: &[f32]) -> f64 {
             / v.len().max(1) as f64
     };
     m(le, -1.0) + m(la, 1.0)
-}
-
-fn named(v: &VarMap) -> Vec<(String, candle_core::Var)> {
-    v.data()
-        .lock()
-        .expect("var map lock")
-        .iter()
-        .map(|(k, v)| (k.clone(), v.clone()))
-        .collect()
 }
 
 #[cfg(test)]

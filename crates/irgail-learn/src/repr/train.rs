@@ -147,7 +147,8 @@ pub fn split_holdout(t: &Transitions, fraction: f64) -> (Vec<usize>, Vec<usize>)
     (train, held)
 }
 
-fn named_vars(v: &VarMap) -> Vec<(String, candle_core::Var)> {
+/// The variables of a var map with their names.
+pub(crate) fn named_vars(v: &VarMap) -> Vec<(String, candle_core::Var)> {
     v.data()
         .lock()
         .expect("var map lock")
