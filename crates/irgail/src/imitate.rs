@@ -311,7 +311,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             .collect::<Result<Vec<_>, _>>()?)
     };
     let log_path = args.out.join("progress.csv");
-    let mut im = if args.out.join("checkpoint.json").exists() {
+    let (ppo, disc, rng_state) = if args.out.join("checkpoint.json").exists() {
         let (tensors, meta) =
             irgail_learn::checkpoint::load(&args.out, "checkpoint", &Device::Cpu)?;
         let saved: RunInfo = serde_json::from_value(meta["run"].clone())
@@ -341,17 +341,8 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             .context("checkpoint.json has no valid 'state' section")?;
         let ppo = Ppo::restore(state, &tensors, make_envs(cfg.num_envs)?, &Device::Cpu)?;
         let disc = Discriminator::restore(im_state.disc, &tensors, &Device::Cpu)?;
-        truncate_log(&log_path, ppo.state.update)?;
-        Imitator::new(
-            ppo,
-            disc,
-            featurizer,
-            &expert,
-            negatives.as_ref(),
-            target_c,
-            n_experts,
-            Err(im_state.rng),
-        )?
+        crate::csv_log::truncate(&log_path, CSV_HEADER, ppo.state.update)?;
+        (ppo, disc, Err(im_state.rng))
     } else {
         std::fs::write(&log_path, format!("{CSV_HEADER}\n"))?;
         let ppo = Ppo::new(
@@ -369,17 +360,18 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             &mut rng,
             &Device::Cpu,
         )?;
-        Imitator::new(
-            ppo,
-            disc,
-            featurizer,
-            &expert,
-            negatives.as_ref(),
-            target_c,
-            n_experts,
-            Ok(args.seed),
-        )?
+        (ppo, disc, Ok(args.seed))
     };
+    let mut im = Imitator::new(
+        ppo,
+        disc,
+        featurizer,
+        &expert,
+        negatives.as_ref(),
+        target_c,
+        n_experts,
+        rng_state,
+    )?;
     let save = |im: &Imitator<RobotEnv>, stem: &str| -> Result<()> {
         let mut tensors = im.ppo.tensors()?;
         tensors.extend(im.disc.tensors()?);
@@ -462,21 +454,6 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
         serde_json::to_string_pretty(&result)?.as_bytes(),
     )?;
     Ok(result)
-}
-
-fn truncate_log(path: &Path, last_update: usize) -> Result<()> {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let mut out = format!("{CSV_HEADER}\n");
-    for line in text.lines().skip(1) {
-        if let Some(u) = line.split(',').next().and_then(|u| u.parse::<usize>().ok()) {
-            if u <= last_update {
-                out.push_str(line);
-                out.push('\n');
-            }
-        }
-    }
-    irgail_learn::checkpoint::write_atomic(path, out.as_bytes())?;
-    Ok(())
 }
 
 /// `irgail imitate`.

@@ -5,6 +5,7 @@
 mod bench_env;
 mod bench_repr;
 mod collect;
+mod csv_log;
 mod demo;
 mod evaluate;
 mod experiment;

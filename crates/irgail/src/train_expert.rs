@@ -84,24 +84,6 @@ fn csv_row(s: &UpdateStats) -> String {
     )
 }
 
-/// Keeps the header and the rows of updates ≤ `last_update`.
-fn truncate_log(path: &Path, last_update: usize) -> Result<()> {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    let mut out = String::from(CSV_HEADER);
-    out.push('\n');
-    for line in text.lines().skip(1) {
-        match line.split(',').next().and_then(|u| u.parse::<usize>().ok()) {
-            Some(u) if u <= last_update => {
-                out.push_str(line);
-                out.push('\n');
-            }
-            _ => {}
-        }
-    }
-    irgail_learn::checkpoint::write_atomic(path, out.as_bytes())?;
-    Ok(())
-}
-
 fn make_envs(args: &TrainExpertArgs, n: usize) -> Result<Vec<RobotEnv>> {
     let config = args.robot.robot_config()?;
     Ok((0..n)
@@ -162,7 +144,7 @@ pub fn train(args: &TrainExpertArgs, parent: Option<&indicatif::ProgressBar>) ->
         }
         let envs = make_envs(args, state.cfg.num_envs)?;
         let ppo = Ppo::restore(state, &tensors, envs, &Device::Cpu)?;
-        truncate_log(&log_path, ppo.state.update)?;
+        crate::csv_log::truncate(&log_path, CSV_HEADER, ppo.state.update)?;
         eprintln!(
             "resuming {} at update {} ({} steps)",
             args.out.display(),

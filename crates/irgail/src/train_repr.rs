@@ -77,25 +77,7 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
             );
         }
         tr.restore(&tensors, &meta["trainer"])?;
-        let text = std::fs::read_to_string(&log_path).unwrap_or_default();
-        let kept: Vec<&str> = text
-            .lines()
-            .skip(1)
-            .filter(|l| {
-                l.split(',')
-                    .next()
-                    .and_then(|s| s.parse::<usize>().ok())
-                    .is_some_and(|s| s <= tr.step)
-            })
-            .collect();
-        irgail_learn::checkpoint::write_atomic(
-            &log_path,
-            format!(
-                "{HEADER}\n{}",
-                kept.iter().map(|l| format!("{l}\n")).collect::<String>()
-            )
-            .as_bytes(),
-        )?;
+        crate::csv_log::truncate(&log_path, HEADER, tr.step)?;
         eprintln!("resuming {} at step {}", args.out.display(), tr.step);
     } else {
         std::fs::write(&log_path, format!("{HEADER}\n"))?;

@@ -345,10 +345,9 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
             };
             train_repr::run(&a)?;
         }
-        // Reference returns.
-        let reference = reference(&out, &s)?;
+        // Reference returns (written to reference.json, read back with the runs below).
+        reference(&out, &s)?;
         // Imitation runs, seed by seed: a stopped experiment has every cell for its first seeds.
-        let mut records = Vec::new();
         let mut k = 0;
         for seed in 1..=s.seeds {
             for mode in [Mode::Interpolation, Mode::Extrapolation] {
@@ -362,27 +361,14 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
                             t + 1
                         ));
                         let a = run_args(&out, &s, mode, t, v, seed, args.quiet);
-                        let r = imitate::train(&a, Some(&overall))?;
-                        records.push(RunRecord {
-                            mode,
-                            target: t,
-                            variant: v,
-                            seed,
-                            return_mean: r.return_mean,
-                            normalized: reference.normalize(mode, t, r.return_mean),
-                            dir: a
-                                .out
-                                .strip_prefix(&out)
-                                .unwrap_or(&a.out)
-                                .display()
-                                .to_string(),
-                        });
+                        imitate::train(&a, Some(&overall))?;
                     }
                 }
             }
         }
         overall.finish_and_clear();
-        let results = Results::new(&s, reference, records, started.elapsed().as_secs_f64());
+        let mut results = partial_results(&out)?.context("reference.json vanished")?;
+        results.wall_seconds = started.elapsed().as_secs_f64();
         write_json(&out.join("results.json"), &results)?;
         let table = crate::table::markdown(std::slice::from_ref(&results));
         irgail_learn::checkpoint::write_atomic(&out.join("table.md"), table.as_bytes())?;
