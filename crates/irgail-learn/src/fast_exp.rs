@@ -11,15 +11,19 @@
 #[inline(always)]
 pub fn exp(x: f32) -> f32 {
     let t = x.clamp(-87.0, 88.0) * std::f32::consts::LOG2_E;
-    // Round to nearest without a call: adding 1.5·2²³ pushes the fraction out of the mantissa.
-    let n = (t + 12_582_912.0) - 12_582_912.0;
+    // Round to nearest without a call: adding 1.5·2²³ pushes the fraction out of the mantissa,
+    // whose low bits then hold n itself (bits 0x4B40_0000 + n for |n| < 2²²): reading n from
+    // the bits instead of an `as i32` cast (saturating, hence scalar) keeps the loop vectorised.
+    let r = t + 12_582_912.0;
+    let n_int = r.to_bits() as i32 - 0x4B40_0000;
+    let n = r - 12_582_912.0;
     let f = t - n;
     let p = 1.0
         + f * (std::f32::consts::LN_2
             + f * (0.240_226_5
                 + f * (0.055_504_11
                     + f * (0.009_618_129 + f * (0.001_333_355 + f * 0.000_154_035_3)))));
-    p * f32::from_bits(((n as i32 + 127) << 23) as u32)
+    p * f32::from_bits(((n_int + 127) << 23) as u32)
 }
 
 /// ELU (α = 1) in place: x if x > 0, else eˣ − 1.

@@ -52,34 +52,33 @@ fn synthetic_family() -> Transitions {
     t
 }
 
-fn train(mi_gradient: bool) -> InvarianceReport {
+fn train(data: &Transitions, mi_gradient: bool, lambda_kl: f64) -> InvarianceReport {
     irgail_learn::single_threaded_numerics();
     let cfg = ReprConfig {
         z_state: 4,
         z_action: 2,
         mi_gradient,
+        lambda_kl,
         ..ReprConfig::default()
     };
-    let data = synthetic_family();
-    let mut tr = ReprTrainer::new(cfg, &data, 5, &Device::Cpu).unwrap();
+    let mut tr = ReprTrainer::new(cfg, data, 5, &Device::Cpu).unwrap();
     for _ in 0..3000 {
         tr.step().unwrap();
     }
     let r = report(&tr, 9).unwrap();
-    eprintln!("mi_gradient {mi_gradient}: {r:?}");
+    eprintln!("mi_gradient {mi_gradient}, λ_kl {lambda_kl}: {r:?}");
     r
 }
 
 /// What holds, measured: raw states reveal c (R² ≈ 0.75), the trained z_s does not (R² < 0),
 /// and states are reconstructed (error ≈ 0.01 of a variance of 1 per dimension).
 ///
-/// Not asserted, because it does not hold on this family: that turning the MI gradient off
-/// raises the R². With the gradient off z_s is just as invariant: a c-conditioned encoder with a
-/// N(0, I) prior already removes a rotation (or a per-robot offset, also tried) of the latent
-/// process, so MINE has nothing left to remove here. See docs/representation.md.
+/// (With the MI gradient off z_s is just as invariant on this family: the c-conditioned encoder
+/// with its N(0, I) prior removes the rotation by itself; see the test below for where the MI
+/// gradient matters.)
 #[test]
 fn the_trained_state_representation_is_invariant() {
-    let on = train(true);
+    let on = train(&synthetic_family(), true, ReprConfig::default().lambda_kl);
     assert!(
         on.r2_c_from_state > 0.5,
         "raw states reveal c: R² {}",
@@ -99,5 +98,89 @@ fn the_trained_state_representation_is_invariant() {
         on.rec_action < 0.1,
         "actions are still reconstructed: {}",
         on.rec_action
+    );
+}
+
+/// A family in which nothing but MINE keeps c out of the codes: a damped random walk driven
+/// along its first axis, x' = 0.95·x + (0.4·a, ε) (ε ~ N(0, 0.02²)), seen through a rotation
+/// s = R(c·π/2)·x, eight robots c ∈ {0, 1/7, …, 1}, the same actions for all. The dynamics
+/// commute with every rotation, so z_s = s (the transform kept) with z_a = R(θ)·(0.4·a, 0) fits one
+/// shared F as well as the invariant code does; the raw states give c away by the orientation of
+/// their spread.
+fn rotated_random_walk() -> Transitions {
+    let mut t = Transitions::new(2, 1, 1);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+    let mut episode = 0;
+    for r in 0..8u32 {
+        let c = r as f64 / 7.0;
+        let th = c * std::f64::consts::FRAC_PI_2;
+        let obs = |x: &[f64; 2]| {
+            [
+                th.cos() * x[0] - th.sin() * x[1],
+                th.sin() * x[0] + th.cos() * x[1],
+            ]
+        };
+        for _ in 0..20 {
+            let mut x = [
+                rng.sample::<f64, _>(StandardNormal),
+                rng.sample::<f64, _>(StandardNormal) * 0.1,
+            ];
+            for k in 0..100 {
+                let a: f64 = rng.random_range(-1.0..1.0);
+                let e: f64 = rng.sample::<f64, _>(StandardNormal) * 0.02;
+                let nx = [0.95 * x[0] + 0.4 * a, 0.95 * x[1] + e];
+                t.push(
+                    &obs(&x),
+                    &[a],
+                    &obs(&nx),
+                    &[c],
+                    0.0,
+                    false,
+                    k == 99,
+                    episode,
+                    r,
+                );
+                x = nx;
+            }
+            episode += 1;
+        }
+    }
+    t
+}
+
+/// With the KL weight at 0 (no prior pulling the codes towards one shape), the action code
+/// without the MI gradient carries the robot (the encoder folds R(θ) into z_a); with the gradient
+/// it does not. Measured at this commit (seed 5, 3000 steps, probe on held-out sampled codes):
+/// R²(c | z_a) −0.04 with the gradient, 0.79 without; earlier, with candle's unseeded sampler,
+/// 0.00 / −0.05 with and 0.82 / 0.62 without on two seeds. z_s moves the same way here (0.25 with,
+/// 0.61 without) but did not on the second of those seeds (0.47 vs 0.42), so it is printed, not
+/// asserted; see docs/representation.md.
+#[test]
+fn turning_the_mi_gradient_off_lets_c_into_the_action_code() {
+    let data = rotated_random_walk();
+    let (on, off) = std::thread::scope(|s| {
+        let on = s.spawn(|| train(&data, true, 0.0));
+        let off = train(&data, false, 0.0);
+        (on.join().unwrap(), off)
+    });
+    assert!(
+        on.r2_c_from_action < 0.1,
+        "raw actions carry no c: R² {}",
+        on.r2_c_from_action
+    );
+    assert!(
+        on.r2_c_from_z_action < 0.1,
+        "with the MI gradient z_a should not reveal c: R² {}",
+        on.r2_c_from_z_action
+    );
+    assert!(
+        off.r2_c_from_z_action > on.r2_c_from_z_action + 0.3,
+        "without the MI gradient z_a should reveal c: R² {} (with it: {})",
+        off.r2_c_from_z_action,
+        on.r2_c_from_z_action
+    );
+    assert!(
+        on.rec_action < 0.1 && on.rec_state < 0.1,
+        "still reconstructed: {on:?}"
     );
 }

@@ -144,5 +144,9 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
         "  probe R² for c: from z_s {:.3} (raw states {:.3}); from z_a {:.3} (raw actions {:.3})",
         rep.r2_c_from_z_state, rep.r2_c_from_state, rep.r2_c_from_z_action, rep.r2_c_from_action
     );
+    println!(
+        "  probe R² for c from the mean encodings: μ_s {:.3}, μ_a {:.3}",
+        rep.r2_c_from_mean_z_state, rep.r2_c_from_mean_z_action
+    );
     Ok(())
 }

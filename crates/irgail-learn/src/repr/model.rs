@@ -6,6 +6,7 @@ use crate::{LearnError, Result};
 use candle_core::{Device, Tensor, D};
 use candle_nn::VarMap;
 use rand::Rng;
+use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// Per-dimension standardisation (x − mean) / std, fitted on the training data.
@@ -82,9 +83,12 @@ pub struct Gaussian {
 }
 
 impl Gaussian {
-    /// A reparameterised sample mean + exp(½ logvar)·ε.
-    pub fn sample(&self) -> Result<Tensor> {
-        let eps = self.mean.randn_like(0.0, 1.0)?;
+    /// A reparameterised sample mean + exp(½ logvar)·ε, ε ~ N(0, I) drawn from `rng` (not from
+    /// candle's unseedable CPU generator, so that a seed fixes a run).
+    pub fn sample(&self, rng: &mut impl Rng) -> Result<Tensor> {
+        let n = self.mean.elem_count();
+        let eps: Vec<f32> = (0..n).map(|_| rng.sample(StandardNormal)).collect();
+        let eps = Tensor::from_vec(eps, self.mean.dims(), self.mean.device())?;
         Ok((&self.mean + ((&self.logvar * 0.5)?.exp()? * eps)?)?)
     }
 

@@ -117,6 +117,10 @@ pub struct InvarianceReport {
     pub r2_c_from_z_state: f64,
     /// Probe R² for c from z_a.
     pub r2_c_from_z_action: f64,
+    /// Probe R² for c from the mean encoding μ_s (what a downstream user of the means sees).
+    pub r2_c_from_mean_z_state: f64,
+    /// Probe R² for c from the mean encoding μ_a.
+    pub r2_c_from_mean_z_action: f64,
     /// Probe R² for c from the raw state.
     pub r2_c_from_state: f64,
     /// Probe R² for c from the raw action.
@@ -141,18 +145,20 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     // The probe reads sampled representations z ~ Φ(·|x, c), the stochastic code the rest of
     // the system sees: a mean that moves with c by much less than the posterior's spread carries
     // (almost) no information about c, but a probe on means alone would still find it.
+    let mut rng = rand_pcg::Pcg32::seed_from_u64(seed ^ 0x5eed);
     let zs = m
         .encode_state(&s, &c)?
-        .sample()?
+        .sample(&mut rng)?
         .flatten_all()?
         .to_vec1::<f32>()?;
     let za = m
         .encode_action(&a, &c)?
-        .sample()?
+        .sample(&mut rng)?
         .flatten_all()?
         .to_vec1::<f32>()?;
     let cv = c.flatten_all()?.to_vec1::<f32>()?;
     let (od, ad, cd) = h.dims;
+    let flat = |t: &Tensor| -> Result<Vec<f32>> { Ok(t.flatten_all()?.to_vec1::<f32>()?) };
     Ok(InvarianceReport {
         holdout_transitions: rows.len(),
         rec_state: sq(&m.decode_state(&ms, &c)?, &s)?,
@@ -160,6 +166,8 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
         dynamics: sq(&m.dynamics(&ms, &ma)?, &ms2)?,
         r2_c_from_z_state: probe_r2(&zs, m.cfg.z_state, &cv, cd, seed)?,
         r2_c_from_z_action: probe_r2(&za, m.cfg.z_action, &cv, cd, seed + 1)?,
+        r2_c_from_mean_z_state: probe_r2(&flat(&ms)?, m.cfg.z_state, &cv, cd, seed + 4)?,
+        r2_c_from_mean_z_action: probe_r2(&flat(&ma)?, m.cfg.z_action, &cv, cd, seed + 5)?,
         r2_c_from_state: probe_r2(&h.s, od, &cv, cd, seed + 2)?,
         r2_c_from_action: probe_r2(&h.a, ad, &cv, cd, seed + 3)?,
     })

@@ -175,6 +175,9 @@ pub struct ReprTrainer {
     pub train: ReprData,
     /// Held-out rows, standardised.
     pub holdout: ReprData,
+    /// Threads for the MINE steps (1 or 2; results are the same either way). Default: 2 where
+    /// the machine has two cores or more.
+    pub threads: usize,
 }
 
 impl ReprTrainer {
@@ -230,6 +233,7 @@ impl ReprTrainer {
             rng,
             train,
             holdout,
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get().min(2)),
         })
     }
 
@@ -342,7 +346,11 @@ impl ReprTrainer {
             m.encode_action(&a, &c)?,
             m.encode_state(&s2, &c)?,
         );
-        let (zs, za, zs2) = (gs.sample()?, ga.sample()?, gs2.sample()?);
+        let (zs, za, zs2) = (
+            gs.sample(&mut self.rng)?,
+            ga.sample(&mut self.rng)?,
+            gs2.sample(&mut self.rng)?,
+        );
         let sq = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
             Ok((x.sub(y)?.sqr()?.sum(1)?.mean_all()? * 0.5)?)
         };
@@ -400,19 +408,100 @@ impl ReprTrainer {
         Ok(out)
     }
 
-    /// One step of T_s and T_a maximising their bounds, encoders frozen.
+    /// One step of T_s and T_a maximising their bounds, encoders frozen. The two halves share
+    /// nothing but the batch, so they run on two threads when `threads` ≥ 2; each draws its
+    /// noise and permutation from its own generator seeded here, so the result does not depend
+    /// on the thread count.
     fn mine_step(&mut self) -> Result<()> {
         let dev = self.model.device().clone();
         let rows = self
             .train
             .stratified(self.model.cfg.mine_batch_per_robot, &mut self.rng);
         let (s, a, _, c) = self.train.batch(&rows, &dev)?;
-        let zs = self.model.encode_state(&s, &c)?.sample()?.detach();
-        let za = self.model.encode_action(&a, &c)?.sample()?.detach();
-        let es = self.mine_s.eval(&zs, &c, &mut self.rng, true)?;
-        self.opt_ts.step(&es.surrogate.neg()?.backward()?, None)?;
-        let ea = self.mine_a.eval(&za, &c, &mut self.rng, true)?;
-        self.opt_ta.step(&ea.surrogate.neg()?.backward()?, None)?;
-        Ok(())
+        let mut rng_s = Pcg32::seed_from_u64(self.rng.random());
+        let mut rng_a = Pcg32::seed_from_u64(self.rng.random());
+        let model = &self.model;
+        let c = &c;
+        let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
+        let mut state_half = move || -> Result<()> {
+            let z = model.encode_state(&s, c)?.sample(&mut rng_s)?.detach();
+            let e = mine_s.eval(&z, c, &mut rng_s, true)?;
+            opt_ts.step(&e.surrogate.neg()?.backward()?, None)?;
+            Ok(())
+        };
+        let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
+        let mut action_half = move || -> Result<()> {
+            let z = model.encode_action(&a, c)?.sample(&mut rng_a)?.detach();
+            let e = mine_a.eval(&z, c, &mut rng_a, true)?;
+            opt_ta.step(&e.surrogate.neg()?.backward()?, None)?;
+            Ok(())
+        };
+        if self.threads < 2 {
+            state_half()?;
+            return action_half();
+        }
+        std::thread::scope(|scope| {
+            let state = scope.spawn(state_half);
+            let action = action_half();
+            state.join().expect("MINE state half panicked")?;
+            action
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two robots whose states are a shifted copy of each other, for short trainer runs.
+    fn two_robots() -> Transitions {
+        let mut t = Transitions::new(2, 1, 1);
+        let mut rng = Pcg32::seed_from_u64(3);
+        for r in 0..2u32 {
+            for k in 0..200 {
+                let s = [
+                    rng.random_range(-1.0..1.0) + r as f64,
+                    rng.random_range(-1.0..1.0),
+                ];
+                let a = [rng.random_range(-1.0..1.0)];
+                let s2 = [s[0] + 0.1 * a[0], s[1]];
+                t.push(
+                    &s,
+                    &a,
+                    &s2,
+                    &[r as f64],
+                    0.0,
+                    false,
+                    k % 50 == 49,
+                    k / 50,
+                    r,
+                );
+            }
+        }
+        t
+    }
+
+    fn run(seed: u64, threads: usize) -> Vec<f64> {
+        let mut tr =
+            ReprTrainer::new(ReprConfig::default(), &two_robots(), seed, &Device::Cpu).unwrap();
+        tr.threads = threads;
+        (0..5)
+            .map(|_| {
+                let l = tr.step().unwrap();
+                l.total + l.mi_state + l.mi_action
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_seed_fixes_the_run_whatever_the_thread_count() {
+        let one = run(7, 1);
+        assert_eq!(one, run(7, 1), "same seed, same losses");
+        assert_eq!(
+            one,
+            run(7, 2),
+            "two threads for the MINE steps change nothing"
+        );
+        assert_ne!(one, run(8, 1), "another seed, other losses");
     }
 }
