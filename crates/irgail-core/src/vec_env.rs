@@ -117,6 +117,10 @@ impl<E: Env> ThreadedVecEnv<E> {
     pub fn envs(&self) -> &[E] {
         &self.envs
     }
+    /// The env threads' pool (none with one thread), for other work between steps.
+    pub fn pool(&self) -> Option<&ForkJoin> {
+        self.pool.as_ref()
+    }
     /// Mutable access to the wrapped environments.
     pub fn envs_mut(&mut self) -> &mut [E] {
         &mut self.envs

@@ -45,26 +45,38 @@ impl Adam {
         })
     }
 
-    fn grads(&self, grads: &GradStore) -> Result<Vec<Option<Vec<f32>>>> {
+    /// Each variable's gradient: the sum of its gradients in `stores` (none if in none).
+    fn grads(&self, stores: &[&GradStore]) -> Result<Vec<Option<Vec<f32>>>> {
         let mut out = Vec::with_capacity(self.vars.len());
         for (_, var) in &self.vars {
-            out.push(match grads.get(var.as_tensor()) {
-                Some(g) => Some(g.flatten_all()?.to_vec1::<f32>()?),
-                None => None,
-            });
+            let mut sum: Option<Vec<f32>> = None;
+            for g in stores.iter().filter_map(|s| s.get(var.as_tensor())) {
+                let g = g.flatten_all()?.to_vec1::<f32>()?;
+                match &mut sum {
+                    None => sum = Some(g),
+                    Some(acc) => acc.iter_mut().zip(&g).for_each(|(a, b)| *a += b),
+                }
+            }
+            out.push(sum);
         }
         Ok(out)
     }
 
     /// Global L2 norm of the gradients of the optimised variables.
     pub fn grad_norm(&self, grads: &GradStore) -> Result<f64> {
-        Ok(norm(&self.grads(grads)?))
+        Ok(norm(&self.grads(&[grads])?))
     }
 
     /// One step; gradients are scaled so their global norm is at most `max_norm` (if given).
     /// Returns the gradient norm before clipping.
     pub fn step(&mut self, grads: &GradStore, max_norm: Option<f64>) -> Result<f64> {
-        let gs = self.grads(grads)?;
+        self.step_sum(&[grads], max_norm)
+    }
+
+    /// [`Adam::step`] on the sum of several losses' gradients, each back-propagated on its own
+    /// (e.g. on different threads).
+    pub fn step_sum(&mut self, stores: &[&GradStore], max_norm: Option<f64>) -> Result<f64> {
+        let gs = self.grads(stores)?;
         let total = norm(&gs);
         let scale = match max_norm {
             Some(c) if total > c => c / (total + 1e-6),

@@ -16,9 +16,17 @@ fn config() -> PpoConfig {
 }
 
 fn learner(seed: u64, steps: u64) -> Ppo<PointMass> {
+    learner_on(seed, steps, 2)
+}
+
+fn learner_on(seed: u64, steps: u64, env_threads: usize) -> Ppo<PointMass> {
     irgail_learn::single_threaded_numerics();
     let envs = (0..4).map(|_| PointMass::new(50)).collect();
-    Ppo::new(config(), envs, steps, seed, &Device::Cpu).unwrap()
+    let cfg = PpoConfig {
+        env_threads,
+        ..config()
+    };
+    Ppo::new(cfg, envs, steps, seed, &Device::Cpu).unwrap()
 }
 
 /// A random policy scores ≈ 10 on 50-step episodes (the mass drifts off); holding it at the
@@ -68,6 +76,22 @@ fn the_same_seed_gives_the_same_run() {
     );
     assert_eq!(a, run(7));
     assert_ne!(a, run(8));
+}
+
+/// With two threads the envs step in parallel and the actor's and critic's gradients are
+/// computed on separate threads; nothing may change but the speed.
+#[test]
+fn two_threads_give_the_same_run_as_one() {
+    let run = |threads| {
+        let mut ppo = learner_on(3, 4 * 128 * 3, threads);
+        (0..3)
+            .map(|_| {
+                let s = ppo.train_iteration().unwrap();
+                (s.episode_return, s.policy_loss, s.value_loss, s.grad_norm)
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(1), run(2));
 }
 
 /// An environment whose rewards turn NaN after a while, to make the loss diverge.

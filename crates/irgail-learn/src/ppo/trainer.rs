@@ -14,6 +14,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg32;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Episodes kept for the "recent return" statistics.
@@ -386,36 +387,68 @@ impl<E: Env> Ppo<E> {
                 if cfg.norm_adv {
                     a = normalize_advantages(&a);
                 }
-                // The losses are fused candle ops with analytic gradients (see fused.rs).
-                let (pg_loss, diag) = fused::policy_loss(
-                    &self.policy.mean(&obs)?,
-                    self.policy.log_std(),
-                    fused::PolicyLoss {
-                        actions: gather(&r.actions, ad),
-                        old_log_probs: gather(&r.log_probs, 1),
-                        advantages: a,
-                        clip: cfg.clip_coef,
-                        ent_coef: cfg.ent_coef,
-                        diagnostics: Default::default(),
-                    },
-                )?;
-                let v_loss = fused::value_loss(
-                    &self.policy.value(&obs)?,
-                    fused::ValueLoss {
-                        old_values: gather(&r.values, 1),
-                        returns: gather(&returns, 1),
-                        clip: cfg.clip_vloss.then_some(cfg.clip_coef),
-                    },
-                )?;
-                let loss = (&pg_loss + (&v_loss * cfg.vf_coef)?)?;
-                let loss_value = loss.to_scalar::<f32>()?;
+                // The actor's and the critic's losses share no parameter, so each is
+                // back-propagated on its own, on two threads where the env pool has two; the
+                // summed gradients equal those of pg_loss + vf·v_loss. The losses are fused candle
+                // ops with analytic gradients (see fused.rs).
+                let policy = &self.policy;
+                let actor = || -> Result<_> {
+                    let (pg_loss, diag) = fused::policy_loss(
+                        &policy.mean(&obs)?,
+                        policy.log_std(),
+                        fused::PolicyLoss {
+                            actions: gather(&r.actions, ad),
+                            old_log_probs: gather(&r.log_probs, 1),
+                            advantages: a.clone(),
+                            clip: cfg.clip_coef,
+                            ent_coef: cfg.ent_coef,
+                            diagnostics: Default::default(),
+                        },
+                    )?;
+                    let grads = pg_loss.backward()?;
+                    Ok((pg_loss, diag, grads))
+                };
+                let critic = || -> Result<_> {
+                    let v_loss = fused::value_loss(
+                        &policy.value(&obs)?,
+                        fused::ValueLoss {
+                            old_values: gather(&r.values, 1),
+                            returns: gather(&returns, 1),
+                            clip: cfg.clip_vloss.then_some(cfg.clip_coef),
+                        },
+                    )?;
+                    let scaled = (&v_loss * cfg.vf_coef)?;
+                    let grads = scaled.backward()?;
+                    Ok((v_loss, scaled, grads))
+                };
+                let ((pg_loss, diag, actor_grads), (v_loss, scaled_v, critic_grads)) =
+                    match self.venv.pool() {
+                        Some(pool) => {
+                            let (ra, rc) = (Mutex::new(None), Mutex::new(None));
+                            pool.run(&|i| match i {
+                                0 => *ra.lock().expect("actor slot") = Some(actor()),
+                                1 => *rc.lock().expect("critic slot") = Some(critic()),
+                                _ => {}
+                            });
+                            let (ra, rc) = (ra.into_inner(), rc.into_inner());
+                            let both = "both halves ran";
+                            (
+                                ra.expect("actor slot").expect(both)?,
+                                rc.expect("critic slot").expect(both)?,
+                            )
+                        }
+                        None => (actor()?, critic()?),
+                    };
+                let loss_value = pg_loss.to_scalar::<f32>()? + scaled_v.to_scalar::<f32>()?;
                 if !loss_value.is_finite() {
                     return Err(LearnError::Diverged {
                         update: self.state.update + 1,
                         what: format!("the PPO loss ({loss_value})"),
                     });
                 }
-                let norm = self.opt.step(&loss.backward()?, Some(cfg.max_grad_norm))?;
+                let norm = self
+                    .opt
+                    .step_sum(&[&actor_grads, &critic_grads], Some(cfg.max_grad_norm))?;
                 let d = *diag.lock().expect("diagnostics lock");
                 let kl = d.approx_kl;
                 clipped += d.clipped as f64;
