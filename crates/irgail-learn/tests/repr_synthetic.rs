@@ -10,29 +10,34 @@ use irgail_learn::repr::{ReprConfig, ReprTrainer};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
-fn synthetic_family() -> Transitions {
+type Rng64 = rand_pcg::Pcg64;
+
+/// Eight robots c ∈ {0, 1/7, …, 1}, 20 episodes of 100 steps each, actions U(−1, 1): the latent
+/// state starts at `init_sd`·N(0, I), moves by `next(x, a, rng)` and is seen as
+/// R(c·π/2)·`squash`·x.
+fn rotated_family(
+    init_sd: [f64; 2],
+    squash: [f64; 2],
+    next: impl Fn(&[f64; 2], f64, &mut Rng64) -> [f64; 2],
+) -> Transitions {
     let mut t = Transitions::new(2, 1, 1);
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    let (ca, sa) = (0.3f64.cos() * 0.95, 0.3f64.sin() * 0.95);
+    let mut rng = Rng64::seed_from_u64(1);
     let mut episode = 0;
     for r in 0..8u32 {
         let c = r as f64 / 7.0;
         let th = c * std::f64::consts::FRAC_PI_2;
         let obs = |x: &[f64; 2]| {
-            let (u, v) = (x[0], 0.1 * x[1]);
+            let (u, v) = (squash[0] * x[0], squash[1] * x[1]);
             [th.cos() * u - th.sin() * v, th.sin() * u + th.cos() * v]
         };
         for _ in 0..20 {
             let mut x = [
-                rng.sample::<f64, _>(StandardNormal) * 2.0,
-                rng.sample::<f64, _>(StandardNormal) * 2.0,
+                rng.sample::<f64, _>(StandardNormal) * init_sd[0],
+                rng.sample::<f64, _>(StandardNormal) * init_sd[1],
             ];
             for k in 0..100 {
                 let a: f64 = rng.random_range(-1.0..1.0);
-                let nx = [
-                    ca * x[0] - sa * x[1] + 0.5 * a,
-                    sa * x[0] + ca * x[1] + 0.2 * a,
-                ];
+                let nx = next(&x, a, &mut rng);
                 t.push(
                     &obs(&x),
                     &[a],
@@ -50,6 +55,16 @@ fn synthetic_family() -> Transitions {
         }
     }
     t
+}
+
+fn synthetic_family() -> Transitions {
+    let (ca, sa) = (0.3f64.cos() * 0.95, 0.3f64.sin() * 0.95);
+    rotated_family([2.0, 2.0], [1.0, 0.1], |x, a, _| {
+        [
+            ca * x[0] - sa * x[1] + 0.5 * a,
+            sa * x[0] + ca * x[1] + 0.2 * a,
+        ]
+    })
 }
 
 fn train(data: &Transitions, mi_gradient: bool, lambda_kl: f64) -> InvarianceReport {
@@ -108,44 +123,10 @@ fn the_trained_state_representation_is_invariant() {
 /// shared F as well as the invariant code does; the raw states give c away by the orientation of
 /// their spread.
 fn rotated_random_walk() -> Transitions {
-    let mut t = Transitions::new(2, 1, 1);
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
-    let mut episode = 0;
-    for r in 0..8u32 {
-        let c = r as f64 / 7.0;
-        let th = c * std::f64::consts::FRAC_PI_2;
-        let obs = |x: &[f64; 2]| {
-            [
-                th.cos() * x[0] - th.sin() * x[1],
-                th.sin() * x[0] + th.cos() * x[1],
-            ]
-        };
-        for _ in 0..20 {
-            let mut x = [
-                rng.sample::<f64, _>(StandardNormal),
-                rng.sample::<f64, _>(StandardNormal) * 0.1,
-            ];
-            for k in 0..100 {
-                let a: f64 = rng.random_range(-1.0..1.0);
-                let e: f64 = rng.sample::<f64, _>(StandardNormal) * 0.02;
-                let nx = [0.95 * x[0] + 0.4 * a, 0.95 * x[1] + e];
-                t.push(
-                    &obs(&x),
-                    &[a],
-                    &obs(&nx),
-                    &[c],
-                    0.0,
-                    false,
-                    k == 99,
-                    episode,
-                    r,
-                );
-                x = nx;
-            }
-            episode += 1;
-        }
-    }
-    t
+    rotated_family([1.0, 0.1], [1.0, 1.0], |x, a, rng| {
+        let e: f64 = rng.sample::<f64, _>(StandardNormal) * 0.02;
+        [0.95 * x[0] + 0.4 * a, 0.95 * x[1] + e]
+    })
 }
 
 /// With the KL weight at 0 (no prior pulling the codes towards one shape), the action code

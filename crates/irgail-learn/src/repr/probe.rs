@@ -145,20 +145,12 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     // The probe reads sampled representations z ~ Φ(·|x, c), the stochastic code the rest of
     // the system sees: a mean that moves with c by much less than the posterior's spread carries
     // (almost) no information about c, but a probe on means alone would still find it.
-    let mut rng = rand_pcg::Pcg32::seed_from_u64(seed ^ 0x5eed);
-    let zs = m
-        .encode_state(&s, &c)?
-        .sample(&mut rng)?
-        .flatten_all()?
-        .to_vec1::<f32>()?;
-    let za = m
-        .encode_action(&a, &c)?
-        .sample(&mut rng)?
-        .flatten_all()?
-        .to_vec1::<f32>()?;
-    let cv = c.flatten_all()?.to_vec1::<f32>()?;
-    let (od, ad, cd) = h.dims;
     let flat = |t: &Tensor| -> Result<Vec<f32>> { Ok(t.flatten_all()?.to_vec1::<f32>()?) };
+    let mut rng = rand_pcg::Pcg32::seed_from_u64(seed ^ 0x5eed);
+    let zs = flat(&m.encode_state(&s, &c)?.sample(&mut rng)?)?;
+    let za = flat(&m.encode_action(&a, &c)?.sample(&mut rng)?)?;
+    let cv = flat(&c)?;
+    let (od, ad, cd) = h.dims;
     Ok(InvarianceReport {
         holdout_transitions: rows.len(),
         rec_state: sq(&m.decode_state(&ms, &c)?, &s)?,
