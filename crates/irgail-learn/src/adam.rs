@@ -46,7 +46,7 @@ impl Adam {
     }
 
     /// Each variable's gradient: the sum of its gradients in `stores` (none if in none).
-    fn grads(&self, stores: &[&GradStore]) -> Result<Vec<Option<Vec<f32>>>> {
+    pub(crate) fn grads(&self, stores: &[&GradStore]) -> Result<Vec<Option<Vec<f32>>>> {
         let mut out = Vec::with_capacity(self.vars.len());
         for (_, var) in &self.vars {
             let mut sum: Option<Vec<f32>> = None;

@@ -131,11 +131,11 @@ fn rotated_random_walk() -> Transitions {
 
 /// With the KL weight at 0 (no prior pulling the codes towards one shape), the action code
 /// without the MI gradient carries the robot (the encoder folds R(θ) into z_a); with the gradient
-/// it does not. Measured at this commit (seed 5, 3000 steps, probe on held-out sampled codes):
-/// R²(c | z_a) −0.04 with the gradient, 0.79 without; earlier, with candle's unseeded sampler,
-/// 0.00 / −0.05 with and 0.82 / 0.62 without on two seeds. z_s moves the same way here (0.25 with,
-/// 0.61 without) but did not on the second of those seeds (0.47 vs 0.42), so it is printed, not
-/// asserted; see docs/representation.md.
+/// it does not. Measured (seed 5, 3000 steps, probe on held-out sampled codes), R²(c | z_a)
+/// with / without the gradient: −0.04 / 0.83 with the split main step; −0.04 / 0.79 at commit
+/// f995a86 (other random streams); with candle's unseeded sampler 0.00 / 0.82 and −0.05 / 0.62
+/// on two seeds. z_s moves the same way but by less and not always (0.39 / 0.49, 0.25 / 0.61,
+/// 0.47 / 0.42), so it is printed, not asserted; see docs/representation.md.
 #[test]
 fn turning_the_mi_gradient_off_lets_c_into_the_action_code() {
     let data = rotated_random_walk();

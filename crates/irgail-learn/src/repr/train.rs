@@ -335,53 +335,125 @@ impl ReprTrainer {
     }
 
     /// One encoder/decoder/dynamics step followed by the MINE steps.
+    ///
+    /// The loss splits into three branches that share no computation (s: Φ_s, Γ_s, KL_s and
+    /// I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a and I(z_a; c)) and the coupling term
+    /// λ2·L_dyn(z_s, z_a, z_s') plus F's weight decay. The branches run forward (on two threads
+    /// when `threads` ≥ 2: s on one, s' and a on the other); the coupling term is differentiated
+    /// with respect to the three codes; each branch then back-propagates its own loss plus
+    /// ⟨code, ∂coupling/∂code⟩, and Adam sums the four gradient stores. That is exactly the
+    /// gradient of the whole loss. Each branch draws its noise from its own generator, seeded
+    /// here, so results do not depend on the thread count.
     pub fn step(&mut self) -> Result<ReprLosses> {
+        let (out, grads) = self.main_step(false)?;
+        // Encoders, decoders and dynamics only: T's gradients from this loss are discarded.
+        self.opt.step_sum(&grads.iter().collect::<Vec<_>>(), None)?;
+        for _ in 0..self.model.cfg.mine_steps {
+            self.mine_step()?;
+        }
+        self.step += 1;
+        Ok(out)
+    }
+
+    /// The main step's losses and gradient stores (summed by Adam); with `one_graph`, the same
+    /// gradient from the whole loss as one graph (the reference for the split, in tests).
+    fn main_step(
+        &mut self,
+        one_graph: bool,
+    ) -> Result<(ReprLosses, Vec<candle_core::backprop::GradStore>)> {
         let cfg = self.model.cfg.clone();
         let dev = self.model.device().clone();
         let rows = self.train.stratified(cfg.batch_per_robot, &mut self.rng);
         let (s, a, s2, c) = self.train.batch(&rows, &dev)?;
+        let seeds: [u64; 3] = [self.rng.random(), self.rng.random(), self.rng.random()];
         let m = &self.model;
-        let (gs, ga, gs2) = (
-            m.encode_state(&s, &c)?,
-            m.encode_action(&a, &c)?,
-            m.encode_state(&s2, &c)?,
-        );
-        let (zs, za, zs2) = (
-            gs.sample(&mut self.rng)?,
-            ga.sample(&mut self.rng)?,
-            gs2.sample(&mut self.rng)?,
-        );
+        let c = &c;
         let sq = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
             Ok((x.sub(y)?.sqr()?.sum(1)?.mean_all()? * 0.5)?)
         };
-        let rec_s = sq(&m.decode_state(&zs, &c)?, &s)?;
-        let rec_s2 = sq(&m.decode_state(&zs2, &c)?, &s2)?;
-        let rec_a = sq(&m.decode_action(&za, &c)?, &a)?;
-        let dynamics = sq(&m.dynamics(&zs, &za)?, &zs2)?;
-        let kl_s = gs.kl_to_standard_normal()?.mean_all()?;
-        let kl_a = ga.kl_to_standard_normal()?.mean_all()?;
-        let (zs_mi, za_mi) = if cfg.mi_gradient {
-            (zs.clone(), za.clone())
-        } else {
-            (zs.detach(), za.detach())
+        let mi_input = |z: &Tensor| {
+            if cfg.mi_gradient {
+                z.clone()
+            } else {
+                z.detach()
+            }
         };
-        let mi_s = self.mine_s.eval(&zs_mi, &c, &mut self.rng, false)?;
-        let mi_a = self.mine_a.eval(&za_mi, &c, &mut self.rng, false)?;
-        let total = ((((&rec_s + &rec_s2)? * cfg.lambda_recon)? + &rec_a)?
-            + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?;
-        let total =
-            ((total + (&dynamics * cfg.lambda_dyn)?)? + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?;
-        let total = (total + (self.model.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
-        let value = total.to_scalar::<f32>()?;
-        let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
+        let (mine_s, mine_a) = (&mut self.mine_s, &mut self.mine_a);
+        let state = move || -> Result<Branch> {
+            let mut rng = Pcg32::seed_from_u64(seeds[0]);
+            let g = m.encode_state(&s, c)?;
+            let z = g.sample(&mut rng)?;
+            let rec = sq(&m.decode_state(&z, c)?, &s)?;
+            let kl = g.kl_to_standard_normal()?.mean_all()?;
+            let mi = mine_s.eval(&mi_input(&z), c, &mut rng, false)?;
+            let loss = (((&rec * cfg.lambda_recon)? + (&kl * cfg.lambda_kl)?)?
+                + (&mi.surrogate * cfg.lambda_disent)?)?;
+            Branch::new(z, loss, rec, Some((kl, mi)))
+        };
+        let next_state = move || -> Result<Branch> {
+            let mut rng = Pcg32::seed_from_u64(seeds[1]);
+            let z = m.encode_state(&s2, c)?.sample(&mut rng)?;
+            let rec = sq(&m.decode_state(&z, c)?, &s2)?;
+            let loss = (&rec * cfg.lambda_recon)?;
+            Branch::new(z, loss, rec, None)
+        };
+        let mut action = move || -> Result<Branch> {
+            let mut rng = Pcg32::seed_from_u64(seeds[2]);
+            let g = m.encode_action(&a, c)?;
+            let z = g.sample(&mut rng)?;
+            let rec = sq(&m.decode_action(&z, c)?, &a)?;
+            let kl = g.kl_to_standard_normal()?.mean_all()?;
+            let mi = mine_a.eval(&mi_input(&z), c, &mut rng, false)?;
+            let loss = ((&rec + (&kl * cfg.lambda_kl)?)? + (&mi.surrogate * cfg.lambda_disent)?)?;
+            Branch::new(z, loss, rec, Some((kl, mi)))
+        };
+        let threads = self.threads;
+        let (bs, (bs2, ba)) = both(threads, state, || Ok((next_state()?, action()?)))?;
+        // The coupling term on leaf copies of the codes, for its gradient with respect to them.
+        let leaf = |b: &Branch| -> Result<candle_core::Var> {
+            Ok(candle_core::Var::from_tensor(&b.z.detach())?)
+        };
+        let (ls, la, ls2) = (leaf(&bs)?, leaf(&ba)?, leaf(&bs2)?);
+        let dynamics = sq(
+            &m.dynamics(ls.as_tensor(), la.as_tensor())?,
+            ls2.as_tensor(),
+        )?;
+        let coupling =
+            ((&dynamics * cfg.lambda_dyn)? + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
+        let value = bs.value + bs2.value + ba.value + coupling.to_scalar::<f32>()?;
         if !value.is_finite() {
             return Err(LearnError::Diverged {
                 update: self.step + 1,
                 what: format!("the representation loss ({value})"),
             });
         }
-        // Encoders, decoders and dynamics only: T's gradients from this loss are discarded.
-        self.opt.step(&total.backward()?, None)?;
+        let grads = if one_graph {
+            // The reference: the whole loss as one graph on the codes themselves.
+            let dynamics = sq(&m.dynamics(&bs.z, &ba.z)?, &bs2.z)?;
+            let total = ((((&bs.loss + &bs2.loss)? + &ba.loss)? + (&dynamics * cfg.lambda_dyn)?)?
+                + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
+            vec![total.backward()?]
+        } else {
+            let coupling_grads = coupling.backward()?;
+            let code_grad = |l: &candle_core::Var| -> Result<Tensor> {
+                Ok(coupling_grads
+                    .get(l.as_tensor())
+                    .ok_or_else(|| {
+                        LearnError::config("dynamics", "no gradient", "a code gradient")
+                    })?
+                    .detach())
+            };
+            let (gs, ga, gs2) = (code_grad(&ls)?, code_grad(&la)?, code_grad(&ls2)?);
+            let (state_grads, (next_grads, action_grads)) = both(
+                threads,
+                || bs.backward(&gs),
+                || Ok((bs2.backward(&gs2)?, ba.backward(&ga)?)),
+            )?;
+            vec![state_grads, next_grads, action_grads, coupling_grads]
+        };
+        let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
+        let (kl_s, mi_s) = bs.regularisers();
+        let (kl_a, mi_a) = ba.regularisers();
         // Report the loss with MINE's estimates in place of its surrogates (which, for DV, are
         // offset by about −1 each and only there for their gradient).
         let reported = value as f64
@@ -392,20 +464,16 @@ impl ReprTrainer {
         let out = ReprLosses {
             step: self.step + 1,
             total: reported,
-            rec_state: scalar(&rec_s)?,
-            rec_next_state: scalar(&rec_s2)?,
-            rec_action: scalar(&rec_a)?,
+            rec_state: scalar(&bs.rec)?,
+            rec_next_state: scalar(&bs2.rec)?,
+            rec_action: scalar(&ba.rec)?,
             dynamics: scalar(&dynamics)?,
-            kl_state: scalar(&kl_s)?,
-            kl_action: scalar(&kl_a)?,
+            kl_state: scalar(kl_s)?,
+            kl_action: scalar(kl_a)?,
             mi_state: scalar(&mi_s.estimate)?,
             mi_action: scalar(&mi_a.estimate)?,
         };
-        for _ in 0..cfg.mine_steps {
-            self.mine_step()?;
-        }
-        self.step += 1;
-        Ok(out)
+        Ok((out, grads))
     }
 
     /// One step of T_s and T_a maximising their bounds, encoders frozen. The two halves share
@@ -423,29 +491,76 @@ impl ReprTrainer {
         let model = &self.model;
         let c = &c;
         let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
-        let mut state_half = move || -> Result<()> {
+        let state_half = move || -> Result<()> {
             let z = model.encode_state(&s, c)?.sample(&mut rng_s)?.detach();
             let e = mine_s.eval(&z, c, &mut rng_s, true)?;
             opt_ts.step(&e.surrogate.neg()?.backward()?, None)?;
             Ok(())
         };
         let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
-        let mut action_half = move || -> Result<()> {
+        let action_half = move || -> Result<()> {
             let z = model.encode_action(&a, c)?.sample(&mut rng_a)?.detach();
             let e = mine_a.eval(&z, c, &mut rng_a, true)?;
             opt_ta.step(&e.surrogate.neg()?.backward()?, None)?;
             Ok(())
         };
-        if self.threads < 2 {
-            state_half()?;
-            return action_half();
-        }
-        std::thread::scope(|scope| {
-            let state = scope.spawn(state_half);
-            let action = action_half();
-            state.join().expect("MINE state half panicked")?;
-            action
+        both(self.threads, state_half, action_half)?;
+        Ok(())
+    }
+}
+
+/// Runs `first` and `second`, on two threads when `threads` ≥ 2.
+fn both<A: Send, B>(
+    threads: usize,
+    first: impl FnOnce() -> Result<A> + Send,
+    second: impl FnOnce() -> Result<B>,
+) -> Result<(A, B)> {
+    if threads < 2 {
+        return Ok((first()?, second()?));
+    }
+    std::thread::scope(|scope| {
+        let a = scope.spawn(first);
+        let b = second();
+        let a = a.join().expect("representation worker panicked")?;
+        Ok((a, b?))
+    })
+}
+
+/// One forward branch of the main step: its code, its weighted loss and the terms reported.
+struct Branch {
+    z: Tensor,
+    loss: Tensor,
+    value: f32,
+    rec: Tensor,
+    /// KL and MINE evaluation (state and action branches).
+    reg: Option<(Tensor, crate::repr::mine::MineEval)>,
+}
+
+impl Branch {
+    fn new(
+        z: Tensor,
+        loss: Tensor,
+        rec: Tensor,
+        reg: Option<(Tensor, crate::repr::mine::MineEval)>,
+    ) -> Result<Self> {
+        let value = loss.to_scalar::<f32>()?;
+        Ok(Self {
+            z,
+            loss,
+            value,
+            rec,
+            reg,
         })
+    }
+
+    /// Gradients of this branch's loss plus ⟨z, dz⟩, `dz` the coupling term's gradient.
+    fn backward(&self, dz: &Tensor) -> Result<candle_core::backprop::GradStore> {
+        Ok((&self.loss + (&self.z * dz)?.sum_all()?)?.backward()?)
+    }
+
+    fn regularisers(&self) -> (&Tensor, &crate::repr::mine::MineEval) {
+        let (kl, mi) = self.reg.as_ref().expect("a branch with KL and MINE terms");
+        (kl, mi)
     }
 }
 
@@ -491,6 +606,45 @@ mod tests {
                 l.total + l.mi_state + l.mi_action
             })
             .collect()
+    }
+
+    /// The split main step (three branches + the coupling term, Adam summing four stores)
+    /// gives the gradient of the whole loss built as one graph, with and without the MI
+    /// gradient, on one thread and on two.
+    #[test]
+    fn the_split_gradient_is_the_whole_loss_gradient() {
+        for (mi_gradient, threads) in [(true, 1), (true, 2), (false, 2)] {
+            let cfg = ReprConfig {
+                mi_gradient,
+                ..ReprConfig::default()
+            };
+            let mut split = ReprTrainer::new(cfg.clone(), &two_robots(), 4, &Device::Cpu).unwrap();
+            let mut whole = ReprTrainer::new(cfg, &two_robots(), 4, &Device::Cpu).unwrap();
+            split.threads = threads;
+            for _ in 0..3 {
+                // A few ordinary steps first, so that T and F are not at their initial values.
+                split.step().unwrap();
+                whole.step().unwrap();
+            }
+            let (ls, gs) = split.main_step(false).unwrap();
+            let (lw, gw) = whole.main_step(true).unwrap();
+            assert_eq!(ls.total, lw.total);
+            let (gs, gw) = (
+                split.opt.grads(&gs.iter().collect::<Vec<_>>()).unwrap(),
+                whole.opt.grads(&gw.iter().collect::<Vec<_>>()).unwrap(),
+            );
+            let mut worst = 0.0f32;
+            for (a, b) in gs.iter().zip(&gw) {
+                let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+                for (x, y) in a.iter().zip(b) {
+                    worst = worst.max((x - y).abs() / (1e-3 + y.abs()));
+                }
+            }
+            assert!(
+                worst < 1e-4,
+                "mi_gradient {mi_gradient}: worst relative gap {worst}"
+            );
+        }
     }
 
     #[test]
