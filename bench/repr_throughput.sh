@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Representation training speed, in one run: irgail's trainer (`irgail bench repr`, candle: one
-# thread for the main step, two for the MINE steps) against the same step in PyTorch
+# Representation training speed, in one run: irgail's trainer (`irgail bench repr`, candle, its
+# branches on two threads) against the same step in PyTorch
 # (bench/torch_repr.py) on the same dataset, torch with 1 and 2 threads. Usage: bench/repr_throughput.sh DATA.safetensors [STEPS]
 # (DATA: a repr.safetensors from `irgail collect`, e.g. an experiment's data/repr.safetensors.)
 set -euo pipefail
@@ -31,7 +31,7 @@ echo
 echo "| implementation | threads | steps/s | ratio to PyTorch's best |"
 echo "|---|---|---|---|"
 awk -v o="$o" -v a="$a" -v b="$b" -v m="$best" 'BEGIN {
-  printf "| irgail (candle) | 1 (MINE steps 2) | %.1f | %.2f |\n", o, o / m
+  printf "| irgail (candle) | 2 | %.1f | %.2f |\n", o, o / m
   printf "| PyTorch | 1 | %.1f | %.2f |\n", a, a / m
   printf "| PyTorch | 2 | %.1f | %.2f |\n", b, b / m
 }'
