@@ -435,19 +435,14 @@ impl ReprTrainer {
             vec![total.backward()?]
         } else {
             let coupling_grads = coupling.backward()?;
-            let code_grad = |l: &candle_core::Var| -> Result<Tensor> {
-                Ok(coupling_grads
-                    .get(l.as_tensor())
-                    .ok_or_else(|| {
-                        LearnError::config("dynamics", "no gradient", "a code gradient")
-                    })?
-                    .detach())
-            };
-            let (gs, ga, gs2) = (code_grad(&ls)?, code_grad(&la)?, code_grad(&ls2)?);
+            // No entry (λ2 = 0: candle prunes the zero-weighted branch) means a zero gradient.
+            let code_grad =
+                |l: &candle_core::Var| coupling_grads.get(l.as_tensor()).map(|g| g.detach());
+            let (gs, ga, gs2) = (code_grad(&ls), code_grad(&la), code_grad(&ls2));
             let (state_grads, (next_grads, action_grads)) = both(
                 threads,
-                || bs.backward(&gs),
-                || Ok((bs2.backward(&gs2)?, ba.backward(&ga)?)),
+                || bs.backward(gs.as_ref()),
+                || Ok((bs2.backward(gs2.as_ref())?, ba.backward(ga.as_ref())?)),
             )?;
             vec![state_grads, next_grads, action_grads, coupling_grads]
         };
@@ -553,9 +548,13 @@ impl Branch {
         })
     }
 
-    /// Gradients of this branch's loss plus ⟨z, dz⟩, `dz` the coupling term's gradient.
-    fn backward(&self, dz: &Tensor) -> Result<candle_core::backprop::GradStore> {
-        Ok((&self.loss + (&self.z * dz)?.sum_all()?)?.backward()?)
+    /// Gradients of this branch's loss plus ⟨z, dz⟩, `dz` the coupling term's gradient (none:
+    /// zero).
+    fn backward(&self, dz: Option<&Tensor>) -> Result<candle_core::backprop::GradStore> {
+        Ok(match dz {
+            Some(dz) => (&self.loss + (&self.z * dz)?.sum_all()?)?.backward()?,
+            None => self.loss.backward()?,
+        })
     }
 
     fn regularisers(&self) -> (&Tensor, &crate::repr::mine::MineEval) {
@@ -613,9 +612,15 @@ mod tests {
     /// gradient, on one thread and on two.
     #[test]
     fn the_split_gradient_is_the_whole_loss_gradient() {
-        for (mi_gradient, threads) in [(true, 1), (true, 2), (false, 2)] {
+        for (mi_gradient, threads, lambda_dyn) in [
+            (true, 1, 5.0),
+            (true, 2, 5.0),
+            (false, 2, 5.0),
+            (true, 2, 0.0),
+        ] {
             let cfg = ReprConfig {
                 mi_gradient,
+                lambda_dyn,
                 ..ReprConfig::default()
             };
             let mut split = ReprTrainer::new(cfg.clone(), &two_robots(), 4, &Device::Cpu).unwrap();
@@ -635,7 +640,12 @@ mod tests {
             );
             let mut worst = 0.0f32;
             for (a, b) in gs.iter().zip(&gw) {
-                let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+                // A variable outside the loss (F's bias when λ2 = 0) has no gradient in either.
+                let (a, b) = match (a, b) {
+                    (None, None) => continue,
+                    (Some(a), Some(b)) => (a, b),
+                    _ => panic!("a gradient in one of the two only"),
+                };
                 for (x, y) in a.iter().zip(b) {
                     worst = worst.max((x - y).abs() / (1e-3 + y.abs()));
                 }
