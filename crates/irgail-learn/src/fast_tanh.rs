@@ -5,8 +5,25 @@
 //! 64-64 tanh networks showed `tanhf` and the `expm1f` it calls taking 36 % of all time.
 use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape, Tensor};
 
-/// Elementwise tanh of an f32 slice.
+/// Elementwise tanh of an f32 slice (8-wide AVX2 where the CPU has it; same result either way,
+/// as for [`crate::fast_exp::elu_in_place`]).
 pub fn tanh_slice(x: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 was just detected.
+        return unsafe { tanh_avx2(x, out) };
+    }
+    tanh_portable(x, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn tanh_avx2(x: &[f32], out: &mut [f32]) {
+    tanh_portable(x, out)
+}
+
+#[inline(always)]
+fn tanh_portable(x: &[f32], out: &mut [f32]) {
     const A: [f32; 7] = [
         4.893_524_6e-3,
         6.372_619_3e-4,
@@ -73,6 +90,15 @@ pub fn tanh(x: &Tensor) -> Result<Tensor> {
 mod tests {
     use super::*;
     use candle_core::{Device, Var};
+
+    #[test]
+    fn the_avx2_path_gives_the_portable_result() {
+        let x: Vec<f32> = (-10_000..=10_000).map(|i| i as f32 * 1e-3).collect();
+        let (mut a, mut b) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        tanh_slice(&x, &mut a);
+        tanh_portable(&x, &mut b);
+        assert!(a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()));
+    }
 
     #[test]
     fn matches_tanh_to_float_precision() {
