@@ -147,46 +147,65 @@ impl CustomOp3 for LinearOp {
         let out = w.dims2()?.0;
         let mut dz = grad.flatten_all()?.to_vec1::<f32>()?;
         if self.act != Fused::Identity {
-            let y = res.flatten_all()?.to_vec1::<f32>()?;
             let act = self.act;
-            for (g, &y) in dz.iter_mut().zip(&y) {
-                *g *= match act {
-                    Fused::Tanh => 1.0 - y * y,
-                    Fused::Relu => f32::from(y > 0.0),
-                    Fused::Elu => {
-                        if y > 0.0 {
-                            1.0
-                        } else {
-                            y + 1.0
+            with_slice(res, |y| {
+                for (g, &y) in dz.iter_mut().zip(y) {
+                    *g *= match act {
+                        Fused::Tanh => 1.0 - y * y,
+                        Fused::Relu => f32::from(y > 0.0),
+                        Fused::Elu => {
+                            if y > 0.0 {
+                                1.0
+                            } else {
+                                y + 1.0
+                            }
                         }
-                    }
-                    Fused::Identity => 1.0,
-                };
-            }
+                        Fused::Identity => 1.0,
+                    };
+                }
+            })?;
         }
-        let (xv, wv) = (
-            x.flatten_all()?.to_vec1::<f32>()?,
-            w.flatten_all()?.to_vec1::<f32>()?,
-        );
-        // dx = dz · W.
-        let mut dx = vec![0.0f32; batch * inp];
-        matmul(batch, inp, out, &mut dx, &dz, out, 1, &wv, inp, 1);
+        let dev = x.device();
+        // dx = dz · W, only where x depends on something being trained (not for data inputs).
+        let dx = if x.track_op() {
+            let mut dx = vec![0.0f32; batch * inp];
+            with_slice(w, |wv| {
+                matmul(batch, inp, out, &mut dx, &dz, out, 1, wv, inp, 1)
+            })?;
+            Some(Tensor::from_vec(dx, (batch, inp), dev)?)
+        } else {
+            None
+        };
         // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
         let mut dw = vec![0.0f32; out * inp];
-        matmul(out, inp, batch, &mut dw, &dz, 1, out, &xv, inp, 1);
+        with_slice(x, |xv| {
+            matmul(out, inp, batch, &mut dw, &dz, 1, out, xv, inp, 1)
+        })?;
         let mut db = vec![0.0f32; out];
         for row in dz.chunks(out) {
             for (d, g) in db.iter_mut().zip(row) {
                 *d += g;
             }
         }
-        let dev = x.device();
         Ok((
-            Some(Tensor::from_vec(dx, (batch, inp), dev)?),
+            dx,
             Some(Tensor::from_vec(dw, (out, inp), dev)?),
             Some(Tensor::from_vec(db, out, dev)?),
         ))
     }
+}
+
+/// Calls `f` on a CPU f32 tensor's elements in row-major order, in place when contiguous.
+fn with_slice<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> candle_core::Result<R> {
+    {
+        let (storage, layout) = t.storage_and_layout();
+        if let (candle_core::Storage::Cpu(CpuStorage::F32(v)), Some((a, b))) =
+            (&*storage, layout.contiguous_offsets())
+        {
+            return Ok(f(&v[a..b]));
+        }
+    }
+    Ok(f(&t.flatten_all()?.to_vec1::<f32>()?))
 }
 
 /// y = x·Wᵀ + b (then tanh if `tanh`) for `x [B, I]`, `w [O, I]`, `b [O]`.
@@ -215,6 +234,34 @@ mod tests {
     use super::*;
     use candle_core::{Device, Var};
     use rand::{Rng, SeedableRng};
+
+    /// A data input (tracking nothing) gets no dx, and W's and b's gradients are unchanged.
+    #[test]
+    fn a_data_input_gets_no_gradient_and_the_weights_theirs() {
+        let dev = Device::Cpu;
+        let x = Tensor::from_vec(vec![0.5f32, -1.0, 2.0, 0.25, 1.5, -0.5], (2, 3), &dev).unwrap();
+        let w = Var::from_tensor(&Tensor::from_vec(vec![0.1f32, -0.2, 0.3], (1, 3), &dev).unwrap())
+            .unwrap();
+        let b = Var::from_tensor(&Tensor::from_vec(vec![0.05f32], 1, &dev).unwrap()).unwrap();
+        let g = linear_act(&x, w.as_tensor(), b.as_tensor(), Fused::Identity)
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .backward()
+            .unwrap();
+        assert!(g.get(&x).is_none());
+        // d(Σ y)/dW = Σ_rows x = (0.5 + 0.25, −1 + 1.5, 2 − 0.5); d/db = 2 rows.
+        let dw = g
+            .get(w.as_tensor())
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        assert_eq!(dw, vec![0.75, 0.5, 1.5]);
+        let db = g.get(b.as_tensor()).unwrap().to_vec1::<f32>().unwrap();
+        assert_eq!(db, vec![2.0]);
+    }
 
     #[test]
     fn values_and_gradients_equal_the_composed_layer() {
