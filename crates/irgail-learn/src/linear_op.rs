@@ -199,10 +199,10 @@ impl CustomOp3 for LinearOp {
 fn with_slice<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> candle_core::Result<R> {
     {
         let (storage, layout) = t.storage_and_layout();
-        if let (candle_core::Storage::Cpu(CpuStorage::F32(v)), Some((a, b))) =
-            (&*storage, layout.contiguous_offsets())
-        {
-            return Ok(f(&v[a..b]));
+        if let candle_core::Storage::Cpu(s) = &*storage {
+            if let Ok(v) = contiguous(s, layout) {
+                return Ok(f(v));
+            }
         }
     }
     Ok(f(&t.flatten_all()?.to_vec1::<f32>()?))
