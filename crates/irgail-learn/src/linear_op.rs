@@ -39,23 +39,25 @@ fn contiguous<'a>(s: &'a CpuStorage, l: &Layout) -> candle_core::Result<&'a [f32
     Ok(&d[a..b])
 }
 
-/// dst[m×n] = lhs[m×k] · rhs[k×n], all row-major with the given (row, column) strides.
-#[allow(clippy::too_many_arguments)]
-fn matmul(
-    m: usize,
-    n: usize,
-    k: usize,
-    dst: &mut [f32],
+/// A new m×n row-major `lhs[m×k] · rhs[k×n]`, the operands row-major with the given (row,
+/// column) strides, stored by the kernel straight into fresh memory (no zero fill first, and
+/// no read of it: accumulating into a bias-filled output instead made the representation bench
+/// 15 % slower, the kernel then taking a slower path).
+fn product(
+    (m, n, k): (usize, usize, usize),
     lhs: &[f32],
-    lhs_rs: usize,
-    lhs_cs: usize,
+    (lhs_rs, lhs_cs): (usize, usize),
     rhs: &[f32],
-    rhs_rs: usize,
-    rhs_cs: usize,
-) {
-    assert!(dst.len() >= m * n);
-    // SAFETY: the strides describe in-bounds elements of `lhs` (m×k) and `rhs` (k×n), which the
-    // callers size accordingly; dst is m×n row-major.
+    (rhs_rs, rhs_cs): (usize, usize),
+) -> Vec<f32> {
+    if m * n * k == 0 {
+        return vec![0.0; m * n];
+    }
+    assert!((m - 1) * lhs_rs + (k - 1) * lhs_cs < lhs.len());
+    assert!((k - 1) * rhs_rs + (n - 1) * rhs_cs < rhs.len());
+    let mut dst = Vec::with_capacity(m * n);
+    // SAFETY: dst has room for m·n elements, all of which the kernel stores (read_dst false)
+    // before the length is set; lhs and rhs hold every element the strides reach (asserted).
     unsafe {
         gemm(
             m,
@@ -78,7 +80,9 @@ fn matmul(
             false,
             Parallelism::None,
         );
+        dst.set_len(m * n);
     }
+    dst
 }
 
 impl CustomOp3 for LinearOp {
@@ -115,9 +119,8 @@ impl CustomOp3 for LinearOp {
                 lb.dims()
             );
         }
-        let mut y = vec![0.0f32; batch * out];
         // y = x · Wᵀ: element (k = i, n = o) of Wᵀ is W[o, i].
-        matmul(batch, out, inp, &mut y, x, inp, 1, w, 1, inp);
+        let mut y = product((batch, out, inp), x, (inp, 1), w, (1, inp));
         for row in y.chunks_mut(out) {
             for (v, bias) in row.iter_mut().zip(b) {
                 *v += bias;
@@ -168,18 +171,16 @@ impl CustomOp3 for LinearOp {
         let dev = x.device();
         // dx = dz · W, only where x depends on something being trained (not for data inputs).
         let dx = if x.track_op() {
-            let mut dx = vec![0.0f32; batch * inp];
-            with_slice(w, |wv| {
-                matmul(batch, inp, out, &mut dx, &dz, out, 1, wv, inp, 1)
+            let dx = with_slice(w, |wv| {
+                product((batch, inp, out), &dz, (out, 1), wv, (inp, 1))
             })?;
             Some(Tensor::from_vec(dx, (batch, inp), dev)?)
         } else {
             None
         };
         // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
-        let mut dw = vec![0.0f32; out * inp];
-        with_slice(x, |xv| {
-            matmul(out, inp, batch, &mut dw, &dz, 1, out, xv, inp, 1)
+        let dw = with_slice(x, |xv| {
+            product((out, inp, batch), &dz, (1, out), xv, (inp, 1))
         })?;
         let mut db = vec![0.0f32; out];
         for row in dz.chunks(out) {
