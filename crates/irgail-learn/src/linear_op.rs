@@ -119,22 +119,7 @@ impl CustomOp3 for LinearOp {
                 lb.dims()
             );
         }
-        // y = x · Wᵀ: element (k = i, n = o) of Wᵀ is W[o, i].
-        let mut y = product((batch, out, inp), x, (inp, 1), w, (1, inp));
-        for row in y.chunks_mut(out) {
-            for (v, bias) in row.iter_mut().zip(b) {
-                *v += bias;
-            }
-        }
-        match self.act {
-            Fused::Identity => {}
-            Fused::Tanh => {
-                let pre = y.clone();
-                crate::fast_tanh::tanh_slice(&pre, &mut y);
-            }
-            Fused::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
-            Fused::Elu => crate::fast_exp::elu_in_place(&mut y),
-        }
+        let y = forward(x, w, b, (batch, inp, out), self.act);
         Ok((CpuStorage::F32(y), Shape::from((batch, out))))
     }
 
@@ -148,56 +133,95 @@ impl CustomOp3 for LinearOp {
     ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
         let (batch, inp) = x.dims2()?;
         let out = w.dims2()?.0;
-        let mut dz = grad.flatten_all()?.to_vec1::<f32>()?;
-        if self.act != Fused::Identity {
-            let act = self.act;
-            with_slice(res, |y| {
-                for (g, &y) in dz.iter_mut().zip(y) {
-                    *g *= match act {
-                        Fused::Tanh => 1.0 - y * y,
-                        Fused::Relu => f32::from(y > 0.0),
-                        Fused::Elu => {
-                            if y > 0.0 {
-                                1.0
-                            } else {
-                                y + 1.0
-                            }
-                        }
-                        Fused::Identity => 1.0,
-                    };
-                }
-            })?;
-        }
+        let dz = grad.flatten_all()?.to_vec1::<f32>()?;
         let dev = x.device();
-        // dx = dz · W, only where x depends on something being trained (not for data inputs).
-        let dx = if x.track_op() {
-            let dx = with_slice(w, |wv| {
-                product((batch, inp, out), &dz, (out, 1), wv, (inp, 1))
-            })?;
-            Some(Tensor::from_vec(dx, (batch, inp), dev)?)
-        } else {
-            None
-        };
-        // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
-        let dw = with_slice(x, |xv| {
-            product((out, inp, batch), &dz, (1, out), xv, (inp, 1))
-        })?;
-        let mut db = vec![0.0f32; out];
-        for row in dz.chunks(out) {
-            for (d, g) in db.iter_mut().zip(row) {
-                *d += g;
-            }
-        }
+        // dx only where x depends on something being trained (not for data inputs).
+        let (dx, dw, db) = with_slice(x, |xv| {
+            with_slice(w, |wv| {
+                with_slice(res, |y| {
+                    backward(xv, wv, y, dz, (batch, inp, out), self.act, x.track_op())
+                })
+            })
+        })???;
         Ok((
-            dx,
+            dx.map(|dx| Tensor::from_vec(dx, (batch, inp), dev))
+                .transpose()?,
             Some(Tensor::from_vec(dw, (out, inp), dev)?),
             Some(Tensor::from_vec(db, out, dev)?),
         ))
     }
 }
 
+/// `act(x·Wᵀ + b)` on row-major slices: x `[batch, inp]`, W `[out, inp]`, b `[out]`.
+pub(crate) fn forward(
+    x: &[f32],
+    w: &[f32],
+    b: &[f32],
+    (batch, inp, out): (usize, usize, usize),
+    act: Fused,
+) -> Vec<f32> {
+    // y = x · Wᵀ: element (k = i, n = o) of Wᵀ is W[o, i].
+    let mut y = product((batch, out, inp), x, (inp, 1), w, (1, inp));
+    for row in y.chunks_mut(out) {
+        for (v, bias) in row.iter_mut().zip(b) {
+            *v += bias;
+        }
+    }
+    match act {
+        Fused::Identity => {}
+        Fused::Tanh => {
+            let pre = y.clone();
+            crate::fast_tanh::tanh_slice(&pre, &mut y);
+        }
+        Fused::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
+        Fused::Elu => crate::fast_exp::elu_in_place(&mut y),
+    }
+    y
+}
+
+/// Gradients of a layer [`forward`] given its input x, weights W, output y and the gradient dy
+/// with respect to y: (dx if `want_dx`, dW, db).
+#[allow(clippy::type_complexity)]
+pub(crate) fn backward(
+    x: &[f32],
+    w: &[f32],
+    y: &[f32],
+    mut dz: Vec<f32>,
+    (batch, inp, out): (usize, usize, usize),
+    act: Fused,
+    want_dx: bool,
+) -> (Option<Vec<f32>>, Vec<f32>, Vec<f32>) {
+    if act != Fused::Identity {
+        for (g, &y) in dz.iter_mut().zip(y) {
+            *g *= match act {
+                Fused::Tanh => 1.0 - y * y,
+                Fused::Relu => f32::from(y > 0.0),
+                Fused::Elu => {
+                    if y > 0.0 {
+                        1.0
+                    } else {
+                        y + 1.0
+                    }
+                }
+                Fused::Identity => 1.0,
+            };
+        }
+    }
+    // dx = dz · W.
+    let dx = want_dx.then(|| product((batch, inp, out), &dz, (out, 1), w, (inp, 1)));
+    // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
+    let dw = product((out, inp, batch), &dz, (1, out), x, (inp, 1));
+    let mut db = vec![0.0f32; out];
+    for row in dz.chunks(out) {
+        for (d, g) in db.iter_mut().zip(row) {
+            *d += g;
+        }
+    }
+    (dx, dw, db)
+}
+
 /// Calls `f` on a CPU f32 tensor's elements in row-major order, in place when contiguous.
-fn with_slice<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> candle_core::Result<R> {
+pub(crate) fn with_slice<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> candle_core::Result<R> {
     {
         let (storage, layout) = t.storage_and_layout();
         if let candle_core::Storage::Cpu(s) = &*storage {

@@ -1,6 +1,7 @@
 //! Multi-layer perceptrons with orthogonal initialisation (as CleanRL and SB3 initialise PPO).
-use crate::linear_op::Fused;
+use crate::linear_op::{with_slice, Fused};
 use crate::Result;
+use candle_core::backprop::GradStore;
 use candle_core::{DType, Device, Tensor, Var};
 use candle_nn::VarMap;
 use rand::Rng;
@@ -112,23 +113,107 @@ impl Mlp {
         Ok(Self { layers, act })
     }
 
+    /// The fused activation of layer `i` (hidden layers `act`, the last one none).
+    fn layer_act(&self, i: usize) -> Fused {
+        if i + 1 < self.layers.len() {
+            match self.act {
+                Activation::Tanh => Fused::Tanh,
+                Activation::Relu => Fused::Relu,
+                Activation::Elu => Fused::Elu,
+            }
+        } else {
+            Fused::Identity
+        }
+    }
+
     /// `[B, in] → [B, out]`.
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
         let mut h = x.clone();
-        let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
-            let act = if i < last {
-                match self.act {
-                    Activation::Tanh => Fused::Tanh,
-                    Activation::Relu => Fused::Relu,
-                    Activation::Elu => Fused::Elu,
-                }
-            } else {
-                Fused::Identity
-            };
-            h = crate::linear_op::linear_act(&h, w, b, act)?;
+            h = crate::linear_op::linear_act(&h, w, b, self.layer_act(i))?;
         }
         Ok(h)
+    }
+
+    /// [`Mlp::forward`] on a row-major `[batch, in]` slice without a candle graph, keeping every
+    /// layer's output for [`Mlp::backward_traced`] (CPU f32 parameters).
+    pub(crate) fn forward_traced(&self, x: Vec<f32>, batch: usize) -> Result<Trace> {
+        let mut outs: Vec<Vec<f32>> = Vec::with_capacity(self.layers.len());
+        for (i, (w, b)) in self.layers.iter().enumerate() {
+            let (out, inp) = w.dims2()?;
+            let h = outs.last().unwrap_or(&x);
+            if h.len() != batch * inp {
+                return Err(candle_core::Error::Msg(format!(
+                    "layer {i} takes {inp} inputs per row, got {} values for {batch} rows",
+                    h.len()
+                ))
+                .into());
+            }
+            let y = with_slice(w, |w| {
+                with_slice(b, |b| {
+                    crate::linear_op::forward(h, w, b, (batch, inp, out), self.layer_act(i))
+                })
+            })??;
+            outs.push(y);
+        }
+        Ok(Trace {
+            batch,
+            input: x,
+            outs,
+        })
+    }
+
+    /// Back-propagates `dy` (the gradient with respect to the output of `trace`'s pass) and
+    /// inserts each weight's and bias's gradient into `grads`; returns the gradient with
+    /// respect to the input if `want_dx`.
+    pub(crate) fn backward_traced(
+        &self,
+        trace: &Trace,
+        mut dy: Vec<f32>,
+        grads: &mut GradStore,
+        want_dx: bool,
+    ) -> Result<Option<Vec<f32>>> {
+        for i in (0..self.layers.len()).rev() {
+            let (w, b) = &self.layers[i];
+            let (out, inp) = w.dims2()?;
+            let x = if i == 0 {
+                &trace.input
+            } else {
+                &trace.outs[i - 1]
+            };
+            let (dx, dw, db) = with_slice(w, |wv| {
+                crate::linear_op::backward(
+                    x,
+                    wv,
+                    &trace.outs[i],
+                    dy,
+                    (trace.batch, inp, out),
+                    self.layer_act(i),
+                    i > 0 || want_dx,
+                )
+            })?;
+            grads.insert(w, Tensor::from_vec(dw, (out, inp), w.device())?);
+            grads.insert(b, Tensor::from_vec(db, out, b.device())?);
+            match dx {
+                Some(dx) => dy = dx,
+                None => return Ok(None),
+            }
+        }
+        Ok(Some(dy))
+    }
+}
+
+/// The layer outputs of a graph-free forward pass ([`Mlp::forward_traced`]).
+pub(crate) struct Trace {
+    batch: usize,
+    input: Vec<f32>,
+    outs: Vec<Vec<f32>>,
+}
+
+impl Trace {
+    /// The network's output, row-major `[batch, out]`.
+    pub(crate) fn output(&self) -> &[f32] {
+        self.outs.last().expect("an MLP has at least one layer")
     }
 }
 

@@ -11,7 +11,7 @@
 //!   average. `shared/reference/method_notes.md` calls it the Jensen–Shannon variant.
 use crate::mlp::{Activation, Mlp};
 use crate::Result;
-use candle_core::{Device, Tensor, D};
+use candle_core::{backprop::GradStore, Device, Tensor, D};
 use candle_nn::VarMap;
 use rand::seq::SliceRandom;
 use rand::Rng;
@@ -138,6 +138,72 @@ impl Mine {
     }
 }
 
+impl Mine {
+    /// The gradient of −surrogate with respect to T's parameters on a batch (`z [B, dz]`, `c
+    /// [B, dc]`, row-major), as [`Mine::eval`] with `update_average` followed by a candle
+    /// backward pass would give it (same permutation from `rng`, same moving-average update),
+    /// but computed by hand on slices: joint and marginal rows go through T as one batch, and
+    /// no graph is built. The T steps are four of every five passes of representation training.
+    pub fn ascent_gradient(
+        &mut self,
+        z: &[f32],
+        c: &[f32],
+        batch: usize,
+        rng: &mut impl Rng,
+    ) -> Result<GradStore> {
+        if batch == 0 || !z.len().is_multiple_of(batch) || !c.len().is_multiple_of(batch) {
+            return Err(candle_core::Error::Msg(format!(
+                "MINE batch of {batch} rows: z has {} values, c {}",
+                z.len(),
+                c.len()
+            ))
+            .into());
+        }
+        let (dz, dc) = (z.len() / batch, c.len() / batch);
+        let mut perm: Vec<u32> = (0..batch as u32).collect();
+        perm.shuffle(rng);
+        // Rows 0..B: (z_i, c_i); rows B..2B: (z_i, c_π(i)).
+        let mut x = Vec::with_capacity(2 * batch * (dz + dc));
+        for half in 0..2 {
+            for i in 0..batch {
+                let j = if half == 0 { i } else { perm[i] as usize };
+                x.extend_from_slice(&z[i * dz..(i + 1) * dz]);
+                x.extend_from_slice(&c[j * dc..(j + 1) * dc]);
+            }
+        }
+        let trace = self.t.forward_traced(x, 2 * batch)?;
+        let (joint, marg) = trace.output().split_at(batch);
+        let inv_b = 1.0 / batch as f32;
+        // d(−surrogate)/dT: −1/B on every joint row; on marginal row i, e^{T_i}/(B·ma) (DV)
+        // or e^{T_i − 1}/B (f-divergence).
+        let mut dt = vec![-inv_b; 2 * batch];
+        debug_assert_eq!(joint.len(), batch);
+        match self.bound {
+            MineBound::DonskerVaradhan => {
+                let exps: Vec<f32> = marg.iter().map(|t| t.exp()).collect();
+                let e = exps.iter().map(|&v| v as f64).sum::<f64>() / batch as f64;
+                let ma = match self.ma {
+                    None => e,
+                    Some(m) => (1.0 - self.ma_rate) * m + self.ma_rate * e,
+                };
+                self.ma = Some(ma);
+                let k = inv_b / ma as f32;
+                for (d, v) in dt[batch..].iter_mut().zip(&exps) {
+                    *d = v * k;
+                }
+            }
+            MineBound::FDivergence => {
+                for (d, t) in dt[batch..].iter_mut().zip(marg) {
+                    *d = (t - 1.0).exp() * inv_b;
+                }
+            }
+        }
+        let mut grads = GradStore::default();
+        self.t.backward_traced(&trace, dt, &mut grads, false)?;
+        Ok(grads)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -202,6 +268,73 @@ mod tests {
                     (est - truth).abs() < 0.03,
                     "{bound:?} ρ = {rho}: estimate {est:.4}, truth {truth:.4}"
                 );
+            }
+        }
+    }
+
+    /// The hand-written T gradient equals candle's gradient of −surrogate (same permutation,
+    /// same moving average), for both bounds and over consecutive steps (the average moves).
+    #[test]
+    fn the_hand_written_ascent_gradient_is_candles() {
+        let dev = Device::Cpu;
+        for bound in [MineBound::DonskerVaradhan, MineBound::FDivergence] {
+            let spec = MineSpec {
+                hidden: &[16, 8],
+                activation: Activation::Elu,
+                bound,
+                ma_rate: 0.01,
+            };
+            let new = || {
+                let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+                Mine::new(3, 2, &spec, &mut rng, &dev).unwrap()
+            };
+            let (mut by_graph, mut by_hand) = (new(), new());
+            let mut data_rng = rand_pcg::Pcg64::seed_from_u64(9);
+            let b = 37;
+            for step in 0..3 {
+                let mut r = |n: usize| -> Vec<f32> {
+                    (0..n)
+                        .map(|_| data_rng.sample::<f32, _>(StandardNormal))
+                        .collect()
+                };
+                let (z, c) = (r(b * 3), r(b * 2));
+                let (zt, ct) = (
+                    Tensor::from_vec(z.clone(), (b, 3), &dev).unwrap(),
+                    Tensor::from_vec(c.clone(), (b, 2), &dev).unwrap(),
+                );
+                let mut rng1 = rand_pcg::Pcg64::seed_from_u64(step);
+                let mut rng2 = rand_pcg::Pcg64::seed_from_u64(step);
+                let e = by_graph.eval(&zt, &ct, &mut rng1, true).unwrap();
+                let g1 = e.surrogate.neg().unwrap().backward().unwrap();
+                let g2 = by_hand.ascent_gradient(&z, &c, b, &mut rng2).unwrap();
+                let (ma1, ma2) = (by_graph.moving_average(), by_hand.moving_average());
+                match bound {
+                    MineBound::DonskerVaradhan => {
+                        let (a, h) = (ma1.unwrap(), ma2.unwrap());
+                        assert!((a - h).abs() < 1e-5 * a, "moving average {a} vs {h}");
+                    }
+                    MineBound::FDivergence => assert_eq!((ma1, ma2), (None, None)),
+                }
+                let vars1 = by_graph.vars.data().lock().unwrap().clone();
+                let vars2 = by_hand.vars.data().lock().unwrap().clone();
+                assert_eq!(vars1.len(), 6);
+                for (name, v1) in &vars1 {
+                    let flat = |g: &Tensor| g.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+                    let a = flat(g1.get(v1.as_tensor()).unwrap());
+                    let h = flat(g2.get(vars2[name].as_tensor()).unwrap());
+                    let scale = a.iter().map(|v| v.abs()).fold(0.0, f32::max);
+                    let gap = a
+                        .iter()
+                        .zip(&h)
+                        .map(|(p, q)| (p - q).abs())
+                        .fold(0.0, f32::max);
+                    eprintln!("{bound:?} {name} step {step}: largest {scale:.3e}, gap {gap:.1e}");
+                    // f32 sums of 2B terms of size ~1/B: agreement to ~1e-7 absolute.
+                    assert!(
+                        a.len() == h.len() && gap < 1e-4 * scale + 1e-7,
+                        "{bound:?} {name} step {step}: largest {scale}, gap {gap}"
+                    );
+                }
             }
         }
     }

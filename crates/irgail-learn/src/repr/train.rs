@@ -484,19 +484,21 @@ impl ReprTrainer {
         let mut rng_s = Pcg32::seed_from_u64(self.rng.random());
         let mut rng_a = Pcg32::seed_from_u64(self.rng.random());
         let model = &self.model;
-        let c = &c;
+        let (b, c) = (rows.len(), &c);
+        let cv = &c.flatten_all()?.to_vec1::<f32>()?;
+        // T's gradients by hand (Mine::ascent_gradient): no graph for a step that needs none.
         let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
         let state_half = move || -> Result<()> {
-            let z = model.encode_state(&s, c)?.sample(&mut rng_s)?.detach();
-            let e = mine_s.eval(&z, c, &mut rng_s, true)?;
-            opt_ts.step(&e.surrogate.neg()?.backward()?, None)?;
+            let z = model.encode_state(&s, c)?.sample(&mut rng_s)?;
+            let z = z.flatten_all()?.to_vec1::<f32>()?;
+            opt_ts.step(&mine_s.ascent_gradient(&z, cv, b, &mut rng_s)?, None)?;
             Ok(())
         };
         let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
         let action_half = move || -> Result<()> {
-            let z = model.encode_action(&a, c)?.sample(&mut rng_a)?.detach();
-            let e = mine_a.eval(&z, c, &mut rng_a, true)?;
-            opt_ta.step(&e.surrogate.neg()?.backward()?, None)?;
+            let z = model.encode_action(&a, c)?.sample(&mut rng_a)?;
+            let z = z.flatten_all()?.to_vec1::<f32>()?;
+            opt_ta.step(&mine_a.ascent_gradient(&z, cv, b, &mut rng_a)?, None)?;
             Ok(())
         };
         both(self.threads, state_half, action_half)?;
