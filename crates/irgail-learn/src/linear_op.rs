@@ -136,13 +136,15 @@ impl CustomOp3 for LinearOp {
         let dz = grad.flatten_all()?.to_vec1::<f32>()?;
         let dev = x.device();
         // dx only where x depends on something being trained (not for data inputs).
-        let (dx, dw, db) = with_slice(x, |xv| {
+        let (dx, params) = with_slice(x, |xv| {
             with_slice(w, |wv| {
                 with_slice(res, |y| {
-                    backward(xv, wv, y, dz, (batch, inp, out), self.act, x.track_op())
+                    let dims = (batch, inp, out);
+                    backward(xv, wv, y, dz, dims, self.act, x.track_op(), true)
                 })
             })
         })???;
+        let (dw, db) = params.expect("parameter gradients were asked for");
         Ok((
             dx.map(|dx| Tensor::from_vec(dx, (batch, inp), dev))
                 .transpose()?,
@@ -180,8 +182,8 @@ pub(crate) fn forward(
 }
 
 /// Gradients of a layer [`forward`] given its input x, weights W, output y and the gradient dy
-/// with respect to y: (dx if `want_dx`, dW, db).
-#[allow(clippy::type_complexity)]
+/// with respect to y: (dx if `want_dx`, (dW, db) if `want_params`).
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 pub(crate) fn backward(
     x: &[f32],
     w: &[f32],
@@ -190,7 +192,8 @@ pub(crate) fn backward(
     (batch, inp, out): (usize, usize, usize),
     act: Fused,
     want_dx: bool,
-) -> (Option<Vec<f32>>, Vec<f32>, Vec<f32>) {
+    want_params: bool,
+) -> (Option<Vec<f32>>, Option<(Vec<f32>, Vec<f32>)>) {
     if act != Fused::Identity {
         for (g, &y) in dz.iter_mut().zip(y) {
             *g *= match act {
@@ -209,15 +212,18 @@ pub(crate) fn backward(
     }
     // dx = dz · W.
     let dx = want_dx.then(|| product((batch, inp, out), &dz, (out, 1), w, (inp, 1)));
-    // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
-    let dw = product((out, inp, batch), &dz, (1, out), x, (inp, 1));
-    let mut db = vec![0.0f32; out];
-    for row in dz.chunks(out) {
-        for (d, g) in db.iter_mut().zip(row) {
-            *d += g;
+    let params = want_params.then(|| {
+        // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
+        let dw = product((out, inp, batch), &dz, (1, out), x, (inp, 1));
+        let mut db = vec![0.0f32; out];
+        for row in dz.chunks(out) {
+            for (d, g) in db.iter_mut().zip(row) {
+                *d += g;
+            }
         }
-    }
-    (dx, dw, db)
+        (dw, db)
+    });
+    (dx, params)
 }
 
 /// Calls `f` on a CPU f32 tensor's elements in row-major order, in place when contiguous.

@@ -163,14 +163,14 @@ impl Mlp {
         })
     }
 
-    /// Back-propagates `dy` (the gradient with respect to the output of `trace`'s pass) and
-    /// inserts each weight's and bias's gradient into `grads`; returns the gradient with
-    /// respect to the input if `want_dx`.
+    /// Back-propagates `dy` (the gradient with respect to the output of `trace`'s pass),
+    /// inserting each weight's and bias's gradient into `grads` if given; returns the gradient
+    /// with respect to the input if `want_dx`.
     pub(crate) fn backward_traced(
         &self,
         trace: &Trace,
         mut dy: Vec<f32>,
-        grads: &mut GradStore,
+        mut grads: Option<&mut GradStore>,
         want_dx: bool,
     ) -> Result<Option<Vec<f32>>> {
         for i in (0..self.layers.len()).rev() {
@@ -181,7 +181,7 @@ impl Mlp {
             } else {
                 &trace.outs[i - 1]
             };
-            let (dx, dw, db) = with_slice(w, |wv| {
+            let (dx, params) = with_slice(w, |wv| {
                 crate::linear_op::backward(
                     x,
                     wv,
@@ -190,10 +190,13 @@ impl Mlp {
                     (trace.batch, inp, out),
                     self.layer_act(i),
                     i > 0 || want_dx,
+                    grads.is_some(),
                 )
             })?;
-            grads.insert(w, Tensor::from_vec(dw, (out, inp), w.device())?);
-            grads.insert(b, Tensor::from_vec(db, out, b.device())?);
+            if let (Some(g), Some((dw, db))) = (grads.as_deref_mut(), params) {
+                g.insert(w, Tensor::from_vec(dw, (out, inp), w.device())?);
+                g.insert(b, Tensor::from_vec(db, out, b.device())?);
+            }
             match dx {
                 Some(dx) => dy = dx,
                 None => return Ok(None),

@@ -138,7 +138,87 @@ impl Mine {
     }
 }
 
+/// The bound on one batch computed by hand ([`Mine::descent_terms`]).
+pub struct MineTerms {
+    /// The bound's value (the MI estimate).
+    pub estimate: f64,
+    /// The surrogate's value.
+    pub surrogate: f64,
+    /// ∂surrogate/∂z `[B, dz]` (when asked for).
+    pub dz: Option<Vec<f32>>,
+}
+
 impl Mine {
+    /// T's scores on the joint rows (z_i, c_i) and, after them, the marginal rows (z_i, c_π(i)),
+    /// π drawn from `rng` as in [`Mine::eval`]: one graph-free pass over 2B rows.
+    fn traced_scores(
+        &self,
+        z: &[f32],
+        c: &[f32],
+        batch: usize,
+        rng: &mut impl Rng,
+    ) -> Result<crate::mlp::Trace> {
+        if batch == 0 || !z.len().is_multiple_of(batch) || !c.len().is_multiple_of(batch) {
+            return Err(candle_core::Error::Msg(format!(
+                "MINE batch of {batch} rows: z has {} values, c {}",
+                z.len(),
+                c.len()
+            ))
+            .into());
+        }
+        let (dz, dc) = (z.len() / batch, c.len() / batch);
+        let mut perm: Vec<u32> = (0..batch as u32).collect();
+        perm.shuffle(rng);
+        let mut x = Vec::with_capacity(2 * batch * (dz + dc));
+        for half in 0..2 {
+            for i in 0..batch {
+                let j = if half == 0 { i } else { perm[i] as usize };
+                x.extend_from_slice(&z[i * dz..(i + 1) * dz]);
+                x.extend_from_slice(&c[j * dc..(j + 1) * dc]);
+            }
+        }
+        self.t.forward_traced(x, 2 * batch)
+    }
+
+    /// The bound, the surrogate and ∂surrogate/∂T on the 2B scores of [`Mine::traced_scores`],
+    /// moving the average as [`Mine::eval`] does. ∂/∂T is 1/B on every joint row and, on
+    /// marginal row i, −e^{T_i}/(B·ma) (DV) or −e^{T_i − 1}/B (f-divergence).
+    fn bound(&mut self, t: &[f32], update_average: bool) -> (f64, f64, Vec<f32>) {
+        let batch = t.len() / 2;
+        let (joint, marg) = t.split_at(batch);
+        let inv_b = 1.0 / batch as f32;
+        let mean_joint = joint.iter().map(|&v| v as f64).sum::<f64>() / batch as f64;
+        let mut dt = vec![inv_b; 2 * batch];
+        match self.bound {
+            MineBound::DonskerVaradhan => {
+                let exps: Vec<f32> = marg.iter().map(|t| t.exp()).collect();
+                let e = exps.iter().map(|&v| v as f64).sum::<f64>() / batch as f64;
+                let ma = match self.ma {
+                    None => e,
+                    Some(m) => (1.0 - self.ma_rate) * m + self.ma_rate * e,
+                };
+                if update_average || self.ma.is_none() {
+                    self.ma = Some(ma);
+                }
+                let k = inv_b / ma as f32;
+                for (d, v) in dt[batch..].iter_mut().zip(&exps) {
+                    *d = -v * k;
+                }
+                (mean_joint - e.ln(), mean_joint - e / ma, dt)
+            }
+            MineBound::FDivergence => {
+                let mut e = 0.0f64;
+                for (d, t) in dt[batch..].iter_mut().zip(marg) {
+                    let v = (t - 1.0).exp();
+                    e += v as f64;
+                    *d = -v * inv_b;
+                }
+                let est = mean_joint - e / batch as f64;
+                (est, est, dt)
+            }
+        }
+    }
+
     /// The gradient of −surrogate with respect to T's parameters on a batch (`z [B, dz]`, `c
     /// [B, dc]`, row-major), as [`Mine::eval`] with `update_average` followed by a candle
     /// backward pass would give it (same permutation from `rng`, same moving-average update),
@@ -151,56 +231,48 @@ impl Mine {
         batch: usize,
         rng: &mut impl Rng,
     ) -> Result<GradStore> {
-        if batch == 0 || !z.len().is_multiple_of(batch) || !c.len().is_multiple_of(batch) {
-            return Err(candle_core::Error::Msg(format!(
-                "MINE batch of {batch} rows: z has {} values, c {}",
-                z.len(),
-                c.len()
-            ))
-            .into());
-        }
-        let (dz, dc) = (z.len() / batch, c.len() / batch);
-        let mut perm: Vec<u32> = (0..batch as u32).collect();
-        perm.shuffle(rng);
-        // Rows 0..B: (z_i, c_i); rows B..2B: (z_i, c_π(i)).
-        let mut x = Vec::with_capacity(2 * batch * (dz + dc));
-        for half in 0..2 {
-            for i in 0..batch {
-                let j = if half == 0 { i } else { perm[i] as usize };
-                x.extend_from_slice(&z[i * dz..(i + 1) * dz]);
-                x.extend_from_slice(&c[j * dc..(j + 1) * dc]);
-            }
-        }
-        let trace = self.t.forward_traced(x, 2 * batch)?;
-        let (joint, marg) = trace.output().split_at(batch);
-        let inv_b = 1.0 / batch as f32;
-        // d(−surrogate)/dT: −1/B on every joint row; on marginal row i, e^{T_i}/(B·ma) (DV)
-        // or e^{T_i − 1}/B (f-divergence).
-        let mut dt = vec![-inv_b; 2 * batch];
-        debug_assert_eq!(joint.len(), batch);
-        match self.bound {
-            MineBound::DonskerVaradhan => {
-                let exps: Vec<f32> = marg.iter().map(|t| t.exp()).collect();
-                let e = exps.iter().map(|&v| v as f64).sum::<f64>() / batch as f64;
-                let ma = match self.ma {
-                    None => e,
-                    Some(m) => (1.0 - self.ma_rate) * m + self.ma_rate * e,
-                };
-                self.ma = Some(ma);
-                let k = inv_b / ma as f32;
-                for (d, v) in dt[batch..].iter_mut().zip(&exps) {
-                    *d = v * k;
-                }
-            }
-            MineBound::FDivergence => {
-                for (d, t) in dt[batch..].iter_mut().zip(marg) {
-                    *d = (t - 1.0).exp() * inv_b;
-                }
-            }
-        }
+        let trace = self.traced_scores(z, c, batch, rng)?;
+        let (_, _, mut dt) = self.bound(trace.output(), true);
+        dt.iter_mut().for_each(|d| *d = -*d);
         let mut grads = GradStore::default();
-        self.t.backward_traced(&trace, dt, &mut grads, false)?;
+        self.t
+            .backward_traced(&trace, dt, Some(&mut grads), false)?;
         Ok(grads)
+    }
+
+    /// The bound and surrogate on a batch for the encoders' step, as [`Mine::eval`] without
+    /// `update_average`, by hand; with `want_dz`, also ∂surrogate/∂z through T (frozen: no
+    /// parameter gradients), each z_i getting its joint and its marginal row's share.
+    pub fn descent_terms(
+        &mut self,
+        z: &[f32],
+        c: &[f32],
+        batch: usize,
+        rng: &mut impl Rng,
+        want_dz: bool,
+    ) -> Result<MineTerms> {
+        let trace = self.traced_scores(z, c, batch, rng)?;
+        let (estimate, surrogate, dt) = self.bound(trace.output(), false);
+        let dz = if want_dz {
+            let dx = self
+                .t
+                .backward_traced(&trace, dt, None, true)?
+                .expect("the input gradient was asked for");
+            let (zd, w) = (z.len() / batch, dx.len() / (2 * batch));
+            let mut dz = Vec::with_capacity(z.len());
+            for i in 0..batch {
+                let (joint, marg) = (&dx[i * w..i * w + zd], &dx[(batch + i) * w..]);
+                dz.extend(joint.iter().zip(&marg[..zd]).map(|(p, q)| p + q));
+            }
+            Some(dz)
+        } else {
+            None
+        };
+        Ok(MineTerms {
+            estimate,
+            surrogate,
+            dz,
+        })
     }
 }
 
@@ -335,6 +407,78 @@ mod tests {
                         "{bound:?} {name} step {step}: largest {scale}, gap {gap}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The encoders' side by hand: values of the bound and surrogate and ∂surrogate/∂z equal
+    /// candle's (z a variable, T frozen), for both bounds; the moving average stays put after
+    /// its first batch, as in `eval` without `update_average`.
+    #[test]
+    fn the_hand_written_code_gradient_is_candles() {
+        let dev = Device::Cpu;
+        for bound in [MineBound::DonskerVaradhan, MineBound::FDivergence] {
+            let spec = MineSpec {
+                hidden: &[16, 8],
+                activation: Activation::Elu,
+                bound,
+                ma_rate: 0.01,
+            };
+            let new = || {
+                let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+                Mine::new(3, 2, &spec, &mut rng, &dev).unwrap()
+            };
+            let (mut by_graph, mut by_hand) = (new(), new());
+            let mut data_rng = rand_pcg::Pcg64::seed_from_u64(10);
+            let b = 29;
+            for step in 0..3 {
+                let mut r = |n: usize| -> Vec<f32> {
+                    (0..n)
+                        .map(|_| data_rng.sample::<f32, _>(StandardNormal))
+                        .collect()
+                };
+                let (z, c) = (r(b * 3), r(b * 2));
+                let zv = candle_core::Var::from_tensor(
+                    &Tensor::from_vec(z.clone(), (b, 3), &dev).unwrap(),
+                )
+                .unwrap();
+                let ct = Tensor::from_vec(c.clone(), (b, 2), &dev).unwrap();
+                let mut rng1 = rand_pcg::Pcg64::seed_from_u64(step);
+                let mut rng2 = rand_pcg::Pcg64::seed_from_u64(step);
+                let e = by_graph
+                    .eval(zv.as_tensor(), &ct, &mut rng1, false)
+                    .unwrap();
+                let h = by_hand.descent_terms(&z, &c, b, &mut rng2, true).unwrap();
+                let val = |t: &Tensor| t.to_scalar::<f32>().unwrap() as f64;
+                assert!(
+                    (val(&e.estimate) - h.estimate).abs() < 1e-5,
+                    "{bound:?} estimate"
+                );
+                assert!(
+                    (val(&e.surrogate) - h.surrogate).abs() < 1e-5,
+                    "{bound:?} surrogate"
+                );
+                match (by_graph.moving_average(), by_hand.moving_average()) {
+                    // Set from the first batch only: the same up to the f32 sum's rounding.
+                    (Some(a), Some(m)) => assert!((a - m).abs() < 1e-5 * a, "{a} vs {m}"),
+                    (None, None) => assert_eq!(bound, MineBound::FDivergence),
+                    other => panic!("moving averages {other:?}"),
+                }
+                let g = e.surrogate.backward().unwrap();
+                let want = g.get(zv.as_tensor()).unwrap().flatten_all().unwrap();
+                let want = want.to_vec1::<f32>().unwrap();
+                let got = h.dz.unwrap();
+                let scale = want.iter().map(|v| v.abs()).fold(0.0, f32::max);
+                let gap = want
+                    .iter()
+                    .zip(&got)
+                    .map(|(p, q)| (p - q).abs())
+                    .fold(0.0, f32::max);
+                assert!(scale > 1e-4, "a gradient worth comparing");
+                assert!(
+                    want.len() == got.len() && gap < 1e-4 * scale + 1e-7,
+                    "{bound:?} step {step}: largest {scale}, gap {gap}"
+                );
             }
         }
     }

@@ -63,12 +63,12 @@ pub struct ReprModel {
     pub dims: (usize, usize, usize),
     /// Parameters of encoders, decoders and dynamics.
     pub vars: VarMap,
-    enc_s: Mlp,
-    enc_a: Mlp,
-    dec_s: Mlp,
-    dec_a: Mlp,
-    dyn_w: Tensor,
-    dyn_b: Tensor,
+    pub(crate) enc_s: Mlp,
+    pub(crate) enc_a: Mlp,
+    pub(crate) dec_s: Mlp,
+    pub(crate) dec_a: Mlp,
+    pub(crate) dyn_w: Tensor,
+    pub(crate) dyn_b: Tensor,
     /// Standardisation of states, actions and configurations.
     pub norm: (Standardizer, Standardizer, Standardizer),
     device: Device,

@@ -9,12 +9,13 @@
 //! MINE's bias-corrected surrogate, through the encoders (or detached when `mi_gradient` is off,
 //! as in the authors' code); (2) `mine_steps` steps of T_s and T_a maximising their bounds on
 //! fresh small stratified batches, with the encoders frozen (their samples detached).
+use super::by_hand::{reconstruction, Coupling, Posterior};
 use super::config::{ReprConfig, MINE_ACTIVATION};
-use super::mine::{Mine, MineSpec};
+use super::mine::{Mine, MineSpec, MineTerms};
 use super::model::{ReprModel, Standardizer};
 use crate::adam::Adam;
 use crate::{LearnError, Result};
-use candle_core::{Device, Tensor};
+use candle_core::{backprop::GradStore, Device, Tensor};
 use candle_nn::VarMap;
 use irgail_core::dataset::Transitions;
 use rand::{Rng, SeedableRng};
@@ -95,23 +96,34 @@ impl ReprData {
         }
     }
 
+    /// (s, a, s', c) of the given rows, row-major.
+    pub fn rows(&self, rows: &[usize]) -> (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) {
+        let (od, ad, cd) = self.dims;
+        let g = |v: &[f32], w: usize| {
+            let mut out = Vec::with_capacity(rows.len() * w);
+            for &i in rows {
+                out.extend_from_slice(&v[i * w..(i + 1) * w]);
+            }
+            out
+        };
+        (
+            g(&self.s, od),
+            g(&self.a, ad),
+            g(&self.s_next, od),
+            g(&self.c, cd),
+        )
+    }
+
     /// Tensors (s, a, s', c) of the given rows.
     pub fn batch(&self, rows: &[usize], dev: &Device) -> Result<(Tensor, Tensor, Tensor, Tensor)> {
         let (od, ad, cd) = self.dims;
-        let g = |v: &[f32], w: usize| -> Result<Tensor> {
-            Ok(Tensor::from_vec(
-                rows.iter()
-                    .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
-                    .collect::<Vec<_>>(),
-                (rows.len(), w),
-                dev,
-            )?)
-        };
+        let (s, a, s2, c) = self.rows(rows);
+        let n = rows.len();
         Ok((
-            g(&self.s, od)?,
-            g(&self.a, ad)?,
-            g(&self.s_next, od)?,
-            g(&self.c, cd)?,
+            Tensor::from_vec(s, (n, od), dev)?,
+            Tensor::from_vec(a, (n, ad), dev)?,
+            Tensor::from_vec(s2, (n, od), dev)?,
+            Tensor::from_vec(c, (n, cd), dev)?,
         ))
     }
 
@@ -336,16 +348,14 @@ impl ReprTrainer {
 
     /// One encoder/decoder/dynamics step followed by the MINE steps.
     ///
-    /// The loss splits into three branches that share no computation (s: Φ_s, Γ_s, KL_s and
-    /// I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a and I(z_a; c)) and the coupling term
-    /// λ2·L_dyn(z_s, z_a, z_s') plus F's weight decay. The branches run forward (on two threads
-    /// when `threads` ≥ 2: s on one, s' and a on the other); the coupling term is differentiated
-    /// with respect to the three codes; each branch then back-propagates its own loss plus
-    /// ⟨code, ∂coupling/∂code⟩, and Adam sums the four gradient stores. That is exactly the
-    /// gradient of the whole loss. Each branch draws its noise from its own generator, seeded
-    /// here, so results do not depend on the thread count.
+    /// On the CPU the step is computed by hand ([`super::by_hand`]); elsewhere as one candle
+    /// graph ([`ReprTrainer::graph_step`], also the reference the tests compare against).
     pub fn step(&mut self) -> Result<ReprLosses> {
-        let (out, grads) = self.main_step(false)?;
+        let (out, grads) = if self.model.device().is_cpu() {
+            self.hand_step()?
+        } else {
+            self.graph_step()?
+        };
         // Encoders, decoders and dynamics only: T's gradients from this loss are discarded.
         self.opt.step_sum(&grads.iter().collect::<Vec<_>>(), None)?;
         for _ in 0..self.model.cfg.mine_steps {
@@ -355,19 +365,151 @@ impl ReprTrainer {
         Ok(out)
     }
 
-    /// The main step's losses and gradient stores (summed by Adam); with `one_graph`, the same
-    /// gradient from the whole loss as one graph (the reference for the split, in tests).
-    fn main_step(
-        &mut self,
-        one_graph: bool,
-    ) -> Result<(ReprLosses, Vec<candle_core::backprop::GradStore>)> {
+    /// The main step's batch and the seeds of its three branches' noise (s, s', a).
+    fn draw_batch(&mut self, per_robot: usize) -> (Vec<usize>, [u64; 3]) {
+        let rows = self.train.stratified(per_robot, &mut self.rng);
+        let seeds = [self.rng.random(), self.rng.random(), self.rng.random()];
+        (rows, seeds)
+    }
+
+    fn check_finite(&self, value: f64) -> Result<()> {
+        if value.is_finite() {
+            Ok(())
+        } else {
+            Err(LearnError::Diverged {
+                update: self.step + 1,
+                what: format!("the representation loss ({value})"),
+            })
+        }
+    }
+
+    /// The main step by hand. The loss splits into three branches that share no computation
+    /// (s: Φ_s, Γ_s, KL_s and I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a and I(z_a; c)) and the
+    /// coupling term λ2·L_dyn(z_s, z_a, z_s') plus F's weight decay. The branches run forward,
+    /// and back through their decoders and T (on two threads when `threads` ≥ 2: s on one, s'
+    /// and a on the other); the coupling term's gradients with respect to the three codes are
+    /// added to each branch's, which then back-propagates through its encoder. Adam sums the
+    /// four gradient stores. Each branch draws its noise from its own generator, seeded here,
+    /// so results do not depend on the thread count.
+    fn hand_step(&mut self) -> Result<(ReprLosses, Vec<GradStore>)> {
+        let cfg = self.model.cfg.clone();
+        let (rows, seeds) = self.draw_batch(cfg.batch_per_robot);
+        let (s, a, s2, c) = self.train.rows(&rows);
+        let (b, c) = (rows.len(), &c[..]);
+        let m = &self.model;
+        let (zs, za) = (cfg.z_state, cfg.z_action);
+        let (l_rec, l_kl, l_mi) = (
+            cfg.lambda_recon as f32,
+            cfg.lambda_kl as f32,
+            cfg.lambda_disent as f32,
+        );
+        let (mine_s, mine_a) = (&mut self.mine_s, &mut self.mine_a);
+        let state = move || -> Result<HandBranch> {
+            let mut rng = Pcg32::seed_from_u64(seeds[0]);
+            let post = Posterior::encode(&m.enc_s, (&s, c), b, zs, &mut rng)?;
+            let mut grads = GradStore::default();
+            let (rec, mut dz) = reconstruction(&m.dec_s, (&post.z, c), &s, b, l_rec, &mut grads)?;
+            let kl = post.kl();
+            let mi = mine_s.descent_terms(&post.z, c, b, &mut rng, cfg.mi_gradient)?;
+            if let Some(d) = &mi.dz {
+                dz.iter_mut().zip(d).for_each(|(g, d)| *g += l_mi * d);
+            }
+            let value =
+                cfg.lambda_recon * rec + cfg.lambda_kl * kl + cfg.lambda_disent * mi.surrogate;
+            Ok(HandBranch {
+                post,
+                dz,
+                grads,
+                value,
+                rec,
+                reg: Some((kl, mi)),
+            })
+        };
+        let next_state = move || -> Result<HandBranch> {
+            let mut rng = Pcg32::seed_from_u64(seeds[1]);
+            let post = Posterior::encode(&m.enc_s, (&s2, c), b, zs, &mut rng)?;
+            let mut grads = GradStore::default();
+            let (rec, dz) = reconstruction(&m.dec_s, (&post.z, c), &s2, b, l_rec, &mut grads)?;
+            let value = cfg.lambda_recon * rec;
+            Ok(HandBranch {
+                post,
+                dz,
+                grads,
+                value,
+                rec,
+                reg: None,
+            })
+        };
+        let mut action = move || -> Result<HandBranch> {
+            let mut rng = Pcg32::seed_from_u64(seeds[2]);
+            let post = Posterior::encode(&m.enc_a, (&a, c), b, za, &mut rng)?;
+            let mut grads = GradStore::default();
+            let (rec, mut dz) = reconstruction(&m.dec_a, (&post.z, c), &a, b, 1.0, &mut grads)?;
+            let kl = post.kl();
+            let mi = mine_a.descent_terms(&post.z, c, b, &mut rng, cfg.mi_gradient)?;
+            if let Some(d) = &mi.dz {
+                dz.iter_mut().zip(d).for_each(|(g, d)| *g += l_mi * d);
+            }
+            let value = rec + cfg.lambda_kl * kl + cfg.lambda_disent * mi.surrogate;
+            Ok(HandBranch {
+                post,
+                dz,
+                grads,
+                value,
+                rec,
+                reg: Some((kl, mi)),
+            })
+        };
+        let threads = self.threads;
+        let (mut bs, (mut bs2, mut ba)) = both(threads, state, || Ok((next_state()?, action()?)))?;
+        let coupling = Coupling::new(
+            m,
+            (&bs.post.z, &ba.post.z, &bs2.post.z),
+            b,
+            cfg.lambda_dyn as f32,
+            cfg.dyn_weight_decay as f32,
+        )?;
+        let value = bs.value + bs2.value + ba.value + coupling.value;
+        self.check_finite(value)?;
+        let (gs, ga, gs2) = &coupling.dz;
+        both(
+            threads,
+            || bs.finish(&m.enc_s, gs, l_kl),
+            || {
+                Ok((
+                    bs2.finish(&m.enc_s, gs2, 0.0)?,
+                    ba.finish(&m.enc_a, ga, l_kl)?,
+                ))
+            },
+        )?;
+        let ((kl_s, mi_s), (kl_a, mi_a)) = (bs.regularisers(), ba.regularisers());
+        let out = ReprLosses {
+            step: self.step + 1,
+            // MINE's estimates in place of its surrogates (which, for DV, are offset by about
+            // −1 each and only there for their gradient).
+            total: value
+                + cfg.lambda_disent
+                    * (mi_s.estimate + mi_a.estimate - mi_s.surrogate - mi_a.surrogate),
+            rec_state: bs.rec,
+            rec_next_state: bs2.rec,
+            rec_action: ba.rec,
+            dynamics: coupling.dynamics,
+            kl_state: kl_s,
+            kl_action: kl_a,
+            mi_state: mi_s.estimate,
+            mi_action: mi_a.estimate,
+        };
+        Ok((out, vec![bs.grads, bs2.grads, ba.grads, coupling.grads]))
+    }
+
+    /// The main step's losses and gradient as one candle graph (any device): the reference
+    /// for [`ReprTrainer::hand_step`]. Same batch, same noise, same loss.
+    fn graph_step(&mut self) -> Result<(ReprLosses, Vec<GradStore>)> {
         let cfg = self.model.cfg.clone();
         let dev = self.model.device().clone();
-        let rows = self.train.stratified(cfg.batch_per_robot, &mut self.rng);
+        let (rows, seeds) = self.draw_batch(cfg.batch_per_robot);
         let (s, a, s2, c) = self.train.batch(&rows, &dev)?;
-        let seeds: [u64; 3] = [self.rng.random(), self.rng.random(), self.rng.random()];
         let m = &self.model;
-        let c = &c;
         let sq = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
             Ok((x.sub(y)?.sqr()?.sum(1)?.mean_all()? * 0.5)?)
         };
@@ -378,127 +520,73 @@ impl ReprTrainer {
                 z.detach()
             }
         };
-        let (mine_s, mine_a) = (&mut self.mine_s, &mut self.mine_a);
-        let state = move || -> Result<Branch> {
-            let mut rng = Pcg32::seed_from_u64(seeds[0]);
-            let g = m.encode_state(&s, c)?;
-            let z = g.sample(&mut rng)?;
-            let rec = sq(&m.decode_state(&z, c)?, &s)?;
-            let kl = g.kl_to_standard_normal()?.mean_all()?;
-            let mi = mine_s.eval(&mi_input(&z), c, &mut rng, false)?;
-            let loss = (((&rec * cfg.lambda_recon)? + (&kl * cfg.lambda_kl)?)?
-                + (&mi.surrogate * cfg.lambda_disent)?)?;
-            Branch::new(z, loss, rec, Some((kl, mi)))
-        };
-        let next_state = move || -> Result<Branch> {
-            let mut rng = Pcg32::seed_from_u64(seeds[1]);
-            let z = m.encode_state(&s2, c)?.sample(&mut rng)?;
-            let rec = sq(&m.decode_state(&z, c)?, &s2)?;
-            let loss = (&rec * cfg.lambda_recon)?;
-            Branch::new(z, loss, rec, None)
-        };
-        let mut action = move || -> Result<Branch> {
-            let mut rng = Pcg32::seed_from_u64(seeds[2]);
-            let g = m.encode_action(&a, c)?;
-            let z = g.sample(&mut rng)?;
-            let rec = sq(&m.decode_action(&z, c)?, &a)?;
-            let kl = g.kl_to_standard_normal()?.mean_all()?;
-            let mi = mine_a.eval(&mi_input(&z), c, &mut rng, false)?;
-            let loss = ((&rec + (&kl * cfg.lambda_kl)?)? + (&mi.surrogate * cfg.lambda_disent)?)?;
-            Branch::new(z, loss, rec, Some((kl, mi)))
-        };
-        let threads = self.threads;
-        let (bs, (bs2, ba)) = both(threads, state, || Ok((next_state()?, action()?)))?;
-        // The coupling term on leaf copies of the codes, for its gradient with respect to them.
-        let leaf = |b: &Branch| -> Result<candle_core::Var> {
-            Ok(candle_core::Var::from_tensor(&b.z.detach())?)
-        };
-        let (ls, la, ls2) = (leaf(&bs)?, leaf(&ba)?, leaf(&bs2)?);
-        let dynamics = sq(
-            &m.dynamics(ls.as_tensor(), la.as_tensor())?,
-            ls2.as_tensor(),
-        )?;
-        let coupling =
-            ((&dynamics * cfg.lambda_dyn)? + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
-        let value = bs.value + bs2.value + ba.value + coupling.to_scalar::<f32>()?;
-        if !value.is_finite() {
-            return Err(LearnError::Diverged {
-                update: self.step + 1,
-                what: format!("the representation loss ({value})"),
-            });
-        }
-        let grads = if one_graph {
-            // The reference: the whole loss as one graph on the codes themselves.
-            let dynamics = sq(&m.dynamics(&bs.z, &ba.z)?, &bs2.z)?;
-            let total = ((((&bs.loss + &bs2.loss)? + &ba.loss)? + (&dynamics * cfg.lambda_dyn)?)?
-                + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
-            vec![total.backward()?]
-        } else {
-            let coupling_grads = coupling.backward()?;
-            // No entry (λ2 = 0: candle prunes the zero-weighted branch) means a zero gradient.
-            let code_grad =
-                |l: &candle_core::Var| coupling_grads.get(l.as_tensor()).map(|g| g.detach());
-            let (gs, ga, gs2) = (code_grad(&ls), code_grad(&la), code_grad(&ls2));
-            let (state_grads, (next_grads, action_grads)) = both(
-                threads,
-                || bs.backward(gs.as_ref()),
-                || Ok((bs2.backward(gs2.as_ref())?, ba.backward(ga.as_ref())?)),
-            )?;
-            vec![state_grads, next_grads, action_grads, coupling_grads]
-        };
+        // s: Φ_s, Γ_s, KL_s, I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a, I(z_a; c).
+        let mut rng = Pcg32::seed_from_u64(seeds[0]);
+        let g = m.encode_state(&s, &c)?;
+        let z_s = g.sample(&mut rng)?;
+        let rec_s = sq(&m.decode_state(&z_s, &c)?, &s)?;
+        let kl_s = g.kl_to_standard_normal()?.mean_all()?;
+        let mi_s = self.mine_s.eval(&mi_input(&z_s), &c, &mut rng, false)?;
+        let mut rng = Pcg32::seed_from_u64(seeds[1]);
+        let z_s2 = m.encode_state(&s2, &c)?.sample(&mut rng)?;
+        let rec_s2 = sq(&m.decode_state(&z_s2, &c)?, &s2)?;
+        let mut rng = Pcg32::seed_from_u64(seeds[2]);
+        let g = m.encode_action(&a, &c)?;
+        let z_a = g.sample(&mut rng)?;
+        let rec_a = sq(&m.decode_action(&z_a, &c)?, &a)?;
+        let kl_a = g.kl_to_standard_normal()?.mean_all()?;
+        let mi_a = self.mine_a.eval(&mi_input(&z_a), &c, &mut rng, false)?;
+        let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
+        let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
+            + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?
+                + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?)?;
+        let total = ((total + (&dynamics * cfg.lambda_dyn)?)?
+            + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
         let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
-        let (kl_s, mi_s) = bs.regularisers();
-        let (kl_a, mi_a) = ba.regularisers();
-        // Report the loss with MINE's estimates in place of its surrogates (which, for DV, are
-        // offset by about −1 each and only there for their gradient).
-        let reported = value as f64
-            + cfg.lambda_disent
-                * (scalar(&mi_s.estimate)? + scalar(&mi_a.estimate)?
-                    - scalar(&mi_s.surrogate)?
-                    - scalar(&mi_a.surrogate)?);
+        let value = scalar(&total)?;
+        self.check_finite(value)?;
         let out = ReprLosses {
             step: self.step + 1,
-            total: reported,
-            rec_state: scalar(&bs.rec)?,
-            rec_next_state: scalar(&bs2.rec)?,
-            rec_action: scalar(&ba.rec)?,
+            total: value
+                + cfg.lambda_disent
+                    * (scalar(&mi_s.estimate)? + scalar(&mi_a.estimate)?
+                        - scalar(&mi_s.surrogate)?
+                        - scalar(&mi_a.surrogate)?),
+            rec_state: scalar(&rec_s)?,
+            rec_next_state: scalar(&rec_s2)?,
+            rec_action: scalar(&rec_a)?,
             dynamics: scalar(&dynamics)?,
-            kl_state: scalar(kl_s)?,
-            kl_action: scalar(kl_a)?,
+            kl_state: scalar(&kl_s)?,
+            kl_action: scalar(&kl_a)?,
             mi_state: scalar(&mi_s.estimate)?,
             mi_action: scalar(&mi_a.estimate)?,
         };
-        Ok((out, grads))
+        Ok((out, vec![total.backward()?]))
     }
 
-    /// One step of T_s and T_a maximising their bounds, encoders frozen. The two halves share
-    /// nothing but the batch, so they run on two threads when `threads` ≥ 2; each draws its
-    /// noise and permutation from its own generator seeded here, so the result does not depend
-    /// on the thread count.
+    /// One step of T_s and T_a maximising their bounds, encoders frozen (by hand: the codes'
+    /// forward pass and T's gradient, no graph). The two halves share nothing but the batch,
+    /// so they run on two threads when `threads` ≥ 2; each draws its noise and permutation
+    /// from its own generator seeded here, so the result does not depend on the thread count.
     fn mine_step(&mut self) -> Result<()> {
-        let dev = self.model.device().clone();
         let rows = self
             .train
             .stratified(self.model.cfg.mine_batch_per_robot, &mut self.rng);
-        let (s, a, _, c) = self.train.batch(&rows, &dev)?;
+        let (s, a, _, c) = self.train.rows(&rows);
         let mut rng_s = Pcg32::seed_from_u64(self.rng.random());
         let mut rng_a = Pcg32::seed_from_u64(self.rng.random());
-        let model = &self.model;
-        let (b, c) = (rows.len(), &c);
-        let cv = &c.flatten_all()?.to_vec1::<f32>()?;
-        // T's gradients by hand (Mine::ascent_gradient): no graph for a step that needs none.
+        let (model, b, c) = (&self.model, rows.len(), &c[..]);
+        let (zs, za) = (model.cfg.z_state, model.cfg.z_action);
         let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
         let state_half = move || -> Result<()> {
-            let z = model.encode_state(&s, c)?.sample(&mut rng_s)?;
-            let z = z.flatten_all()?.to_vec1::<f32>()?;
-            opt_ts.step(&mine_s.ascent_gradient(&z, cv, b, &mut rng_s)?, None)?;
+            let z = Posterior::encode(&model.enc_s, (&s, c), b, zs, &mut rng_s)?.z;
+            opt_ts.step(&mine_s.ascent_gradient(&z, c, b, &mut rng_s)?, None)?;
             Ok(())
         };
         let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
         let action_half = move || -> Result<()> {
-            let z = model.encode_action(&a, c)?.sample(&mut rng_a)?;
-            let z = z.flatten_all()?.to_vec1::<f32>()?;
-            opt_ta.step(&mine_a.ascent_gradient(&z, cv, b, &mut rng_a)?, None)?;
+            let z = Posterior::encode(&model.enc_a, (&a, c), b, za, &mut rng_a)?.z;
+            opt_ta.step(&mine_a.ascent_gradient(&z, c, b, &mut rng_a)?, None)?;
             Ok(())
         };
         both(self.threads, state_half, action_half)?;
@@ -523,45 +611,30 @@ fn both<A: Send, B>(
     })
 }
 
-/// One forward branch of the main step: its code, its weighted loss and the terms reported.
-struct Branch {
-    z: Tensor,
-    loss: Tensor,
-    value: f32,
-    rec: Tensor,
-    /// KL and MINE evaluation (state and action branches).
-    reg: Option<(Tensor, crate::repr::mine::MineEval)>,
+/// One branch of the hand-computed main step: its code's pass, ∂loss/∂z so far (decoder and
+/// MINE), the decoder's gradients, and the terms reported.
+struct HandBranch {
+    post: Posterior,
+    dz: Vec<f32>,
+    grads: GradStore,
+    value: f64,
+    rec: f64,
+    /// KL and MINE terms (state and action branches).
+    reg: Option<(f64, MineTerms)>,
 }
 
-impl Branch {
-    fn new(
-        z: Tensor,
-        loss: Tensor,
-        rec: Tensor,
-        reg: Option<(Tensor, crate::repr::mine::MineEval)>,
-    ) -> Result<Self> {
-        let value = loss.to_scalar::<f32>()?;
-        Ok(Self {
-            z,
-            loss,
-            value,
-            rec,
-            reg,
-        })
+impl HandBranch {
+    /// Adds the coupling term's `dz` and back-propagates through the encoder (KL weighted by
+    /// `kl_weight`).
+    fn finish(&mut self, enc: &crate::mlp::Mlp, dz: &[f32], kl_weight: f32) -> Result<()> {
+        self.dz.iter_mut().zip(dz).for_each(|(g, d)| *g += d);
+        self.post
+            .backward(enc, &self.dz, kl_weight, &mut self.grads)
     }
 
-    /// Gradients of this branch's loss plus ⟨z, dz⟩, `dz` the coupling term's gradient (none:
-    /// zero).
-    fn backward(&self, dz: Option<&Tensor>) -> Result<candle_core::backprop::GradStore> {
-        Ok(match dz {
-            Some(dz) => (&self.loss + (&self.z * dz)?.sum_all()?)?.backward()?,
-            None => self.loss.backward()?,
-        })
-    }
-
-    fn regularisers(&self) -> (&Tensor, &crate::repr::mine::MineEval) {
+    fn regularisers(&self) -> (f64, &MineTerms) {
         let (kl, mi) = self.reg.as_ref().expect("a branch with KL and MINE terms");
-        (kl, mi)
+        (*kl, mi)
     }
 }
 
@@ -609,11 +682,11 @@ mod tests {
             .collect()
     }
 
-    /// The split main step (three branches + the coupling term, Adam summing four stores)
-    /// gives the gradient of the whole loss built as one graph, with and without the MI
-    /// gradient, on one thread and on two.
+    /// The hand-computed main step (three branches + the coupling term, Adam summing four
+    /// stores) gives the loss and the gradient of the whole loss built as one candle graph,
+    /// with and without the MI gradient, on one thread and on two, and without L_dyn.
     #[test]
-    fn the_split_gradient_is_the_whole_loss_gradient() {
+    fn the_hand_step_is_the_graph_step() {
         for (mi_gradient, threads, lambda_dyn) in [
             (true, 1, 5.0),
             (true, 2, 5.0),
@@ -625,36 +698,55 @@ mod tests {
                 lambda_dyn,
                 ..ReprConfig::default()
             };
-            let mut split = ReprTrainer::new(cfg.clone(), &two_robots(), 4, &Device::Cpu).unwrap();
-            let mut whole = ReprTrainer::new(cfg, &two_robots(), 4, &Device::Cpu).unwrap();
-            split.threads = threads;
+            let mut hand = ReprTrainer::new(cfg.clone(), &two_robots(), 4, &Device::Cpu).unwrap();
+            let mut graph = ReprTrainer::new(cfg, &two_robots(), 4, &Device::Cpu).unwrap();
+            hand.threads = threads;
             for _ in 0..3 {
                 // A few ordinary steps first, so that T and F are not at their initial values.
-                split.step().unwrap();
-                whole.step().unwrap();
+                hand.step().unwrap();
+                graph.step().unwrap();
             }
-            let (ls, gs) = split.main_step(false).unwrap();
-            let (lw, gw) = whole.main_step(true).unwrap();
-            assert_eq!(ls.total, lw.total);
-            let (gs, gw) = (
-                split.opt.grads(&gs.iter().collect::<Vec<_>>()).unwrap(),
-                whole.opt.grads(&gw.iter().collect::<Vec<_>>()).unwrap(),
+            let (lh, gh) = hand.hand_step().unwrap();
+            let (lg, gg) = graph.graph_step().unwrap();
+            let terms = |l: &ReprLosses| {
+                [
+                    l.total,
+                    l.rec_state,
+                    l.rec_next_state,
+                    l.rec_action,
+                    l.dynamics,
+                    l.kl_state,
+                    l.kl_action,
+                    l.mi_state,
+                    l.mi_action,
+                ]
+            };
+            for (h, g) in terms(&lh).into_iter().zip(terms(&lg)) {
+                assert!(
+                    (h - g).abs() < 1e-5 * (1.0 + g.abs()),
+                    "loss terms {lh:?} vs {lg:?}"
+                );
+            }
+            let (gh, gg) = (
+                hand.opt.grads(&gh.iter().collect::<Vec<_>>()).unwrap(),
+                graph.opt.grads(&gg.iter().collect::<Vec<_>>()).unwrap(),
             );
             let mut worst = 0.0f32;
-            for (a, b) in gs.iter().zip(&gw) {
-                // A variable outside the loss (F's bias when λ2 = 0) has no gradient in either.
+            for (a, b) in gh.iter().zip(&gg) {
+                // F's bias is outside the graph's loss when λ2 = 0 (no entry): a zero gradient.
                 let (a, b) = match (a, b) {
-                    (None, None) => continue,
-                    (Some(a), Some(b)) => (a, b),
-                    _ => panic!("a gradient in one of the two only"),
+                    (Some(a), Some(b)) => (a.clone(), b.clone()),
+                    (Some(a), None) => (a.clone(), vec![0.0; a.len()]),
+                    _ => panic!("a gradient missing from the hand step"),
                 };
-                for (x, y) in a.iter().zip(b) {
+                assert_eq!(a.len(), b.len());
+                for (x, y) in a.iter().zip(&b) {
                     worst = worst.max((x - y).abs() / (1e-3 + y.abs()));
                 }
             }
             assert!(
                 worst < 1e-4,
-                "mi_gradient {mi_gradient}: worst relative gap {worst}"
+                "mi_gradient {mi_gradient}, λ2 {lambda_dyn}: worst relative gap {worst}"
             );
         }
     }
