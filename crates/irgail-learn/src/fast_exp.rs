@@ -26,23 +26,11 @@ pub fn exp(x: f32) -> f32 {
     p * f32::from_bits(((n_int + 127) << 23) as u32)
 }
 
-/// ELU (α = 1) in place: x if x > 0, else eˣ − 1. Uses 8-wide AVX2 where the CPU has it (the
-/// default x86-64 target only allows 4-wide SSE); the arithmetic, and so the result, is the
-/// same on either path (Rust does not contract a·b + c into an FMA).
-pub fn elu_in_place(v: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 was just detected.
-        return unsafe { elu_avx2(v) };
-    }
-    elu_portable(v)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn elu_avx2(v: &mut [f32]) {
-    elu_portable(v)
-}
+crate::simd::wide_fn!(
+    /// ELU (α = 1) in place: x if x > 0, else eˣ − 1. 16-wide with AVX-512F, 8-wide with AVX2
+    /// where the CPU has them; the result is the same on every path (`crate::simd`).
+    pub fn elu_in_place(v: &mut [f32]) => elu_portable
+);
 
 #[inline(always)]
 fn elu_portable(v: &mut [f32]) {
@@ -57,7 +45,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_avx2_path_gives_the_portable_result() {
+    fn the_wide_path_gives_the_portable_result() {
         let x: Vec<f32> = (-40_000..=40_000).map(|i| i as f32 * 1e-3).collect();
         let (mut a, mut b) = (x.clone(), x);
         elu_in_place(&mut a);

@@ -18,6 +18,7 @@ pub mod normalize;
 pub mod policy;
 pub mod ppo;
 pub mod repr;
+mod simd;
 
 pub use error::{LearnError, Result};
 

@@ -164,19 +164,17 @@ pub(crate) fn forward(
 ) -> Vec<f32> {
     // y = x · Wᵀ: element (k = i, n = o) of Wᵀ is W[o, i].
     let mut y = product((batch, out, inp), x, (inp, 1), w, (1, inp));
-    for row in y.chunks_mut(out) {
-        for (v, bias) in row.iter_mut().zip(b) {
-            *v += bias;
-        }
-    }
     match act {
-        Fused::Identity => {}
         Fused::Tanh => {
+            add_bias(&mut y, b);
             let pre = y.clone();
             crate::fast_tanh::tanh_slice(&pre, &mut y);
         }
-        Fused::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
-        Fused::Elu => crate::fast_exp::elu_in_place(&mut y),
+        Fused::Elu => {
+            add_bias(&mut y, b);
+            crate::fast_exp::elu_in_place(&mut y);
+        }
+        Fused::Identity | Fused::Relu => add_bias_act(&mut y, b, act == Fused::Relu),
     }
     y
 }
@@ -194,36 +192,76 @@ pub(crate) fn backward(
     want_dx: bool,
     want_params: bool,
 ) -> (Option<Vec<f32>>, Option<(Vec<f32>, Vec<f32>)>) {
-    if act != Fused::Identity {
-        for (g, &y) in dz.iter_mut().zip(y) {
-            *g *= match act {
-                Fused::Tanh => 1.0 - y * y,
-                Fused::Relu => f32::from(y > 0.0),
-                Fused::Elu => {
-                    if y > 0.0 {
-                        1.0
-                    } else {
-                        y + 1.0
-                    }
-                }
-                Fused::Identity => 1.0,
-            };
-        }
-    }
+    act_grad(&mut dz, y, act);
     // dx = dz · W.
     let dx = want_dx.then(|| product((batch, inp, out), &dz, (out, 1), w, (inp, 1)));
     let params = want_params.then(|| {
         // dW = dzᵀ · x: element (m = o, k = b) of dzᵀ is dz[b, o].
         let dw = product((out, inp, batch), &dz, (1, out), x, (inp, 1));
         let mut db = vec![0.0f32; out];
-        for row in dz.chunks(out) {
-            for (d, g) in db.iter_mut().zip(row) {
-                *d += g;
-            }
-        }
+        column_sums(&dz, &mut db);
         (dw, db)
     });
     (dx, params)
+}
+
+crate::simd::wide_fn!(
+    /// y[r] += b for every row r.
+    fn add_bias(y: &mut [f32], b: &[f32]) => add_bias_portable
+);
+
+#[inline(always)]
+fn add_bias_portable(y: &mut [f32], b: &[f32]) {
+    for row in y.chunks_mut(b.len()) {
+        row.iter_mut().zip(b).for_each(|(v, bias)| *v += bias);
+    }
+}
+
+crate::simd::wide_fn!(
+    /// y[r] += b for every row r, then max(0, ·) if `relu`, in one pass.
+    fn add_bias_act(y: &mut [f32], b: &[f32], relu: bool) => add_bias_act_portable
+);
+
+#[inline(always)]
+fn add_bias_act_portable(y: &mut [f32], b: &[f32], relu: bool) {
+    for row in y.chunks_mut(b.len()) {
+        if relu {
+            row.iter_mut()
+                .zip(b)
+                .for_each(|(v, bias)| *v = (*v + bias).max(0.0));
+        } else {
+            row.iter_mut().zip(b).for_each(|(v, bias)| *v += bias);
+        }
+    }
+}
+
+crate::simd::wide_fn!(
+    /// dz ⊙= act'(y), each derivative written through the output y: tanh 1 − y², ReLU
+    /// [y > 0], ELU 1 if y > 0 else y + 1.
+    fn act_grad(dz: &mut [f32], y: &[f32], act: Fused) => act_grad_portable
+);
+
+#[inline(always)]
+fn act_grad_portable(dz: &mut [f32], y: &[f32], act: Fused) {
+    let pairs = dz.iter_mut().zip(y);
+    match act {
+        Fused::Identity => {}
+        Fused::Tanh => pairs.for_each(|(g, &y)| *g *= 1.0 - y * y),
+        Fused::Relu => pairs.for_each(|(g, &y)| *g *= f32::from(y > 0.0)),
+        Fused::Elu => pairs.for_each(|(g, &y)| *g *= if y > 0.0 { 1.0 } else { y + 1.0 }),
+    }
+}
+
+crate::simd::wide_fn!(
+    /// sums[j] += Σ_r m[r, j], rows taken in order.
+    fn column_sums(m: &[f32], sums: &mut [f32]) => column_sums_portable
+);
+
+#[inline(always)]
+fn column_sums_portable(m: &[f32], sums: &mut [f32]) {
+    for row in m.chunks(sums.len()) {
+        sums.iter_mut().zip(row).for_each(|(d, g)| *d += g);
+    }
 }
 
 /// Calls `f` on a CPU f32 tensor's elements in row-major order, in place when contiguous.
@@ -265,6 +303,33 @@ mod tests {
     use super::*;
     use candle_core::{Device, Var};
     use rand::{Rng, SeedableRng};
+
+    /// The dispatched elementwise loops (AVX-512F or AVX2 here) give the portable loops' bits.
+    #[test]
+    fn the_wide_loops_give_the_portable_bits() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(8);
+        let (rows, cols) = (37, 19);
+        let mut r =
+            |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-2.0f32..2.0)).collect() };
+        let (m, b, y) = (r(rows * cols), r(cols), r(rows * cols));
+        let same = |p: &[f32], q: &[f32]| p.iter().zip(q).all(|(a, b)| a.to_bits() == b.to_bits());
+        for relu in [false, true] {
+            let (mut p, mut q) = (m.clone(), m.clone());
+            add_bias_act(&mut p, &b, relu);
+            add_bias_act_portable(&mut q, &b, relu);
+            assert!(same(&p, &q), "bias, relu {relu}");
+        }
+        for act in [Fused::Identity, Fused::Tanh, Fused::Relu, Fused::Elu] {
+            let (mut p, mut q) = (m.clone(), m.clone());
+            act_grad(&mut p, &y, act);
+            act_grad_portable(&mut q, &y, act);
+            assert!(same(&p, &q), "{act:?}");
+        }
+        let (mut p, mut q) = (b.clone(), b.clone());
+        column_sums(&m, &mut p);
+        column_sums_portable(&m, &mut q);
+        assert!(same(&p, &q), "column sums");
+    }
 
     /// A data input (tracking nothing) gets no dx, and W's and b's gradients are unchanged.
     #[test]
