@@ -18,9 +18,11 @@ use crate::{LearnError, Result};
 use candle_core::{backprop::GradStore, Device, Tensor};
 use candle_nn::VarMap;
 use irgail_core::dataset::Transitions;
+use irgail_core::fork_join::ForkJoin;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 use serde::Serialize;
+use std::sync::Mutex;
 
 /// Loss terms of one step (one CSV row).
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -187,9 +189,12 @@ pub struct ReprTrainer {
     pub train: ReprData,
     /// Held-out rows, standardised.
     pub holdout: ReprData,
-    /// Threads for the MINE steps (1 or 2; results are the same either way). Default: 2 where
-    /// the machine has two cores or more.
+    /// Threads for the steps' two halves (1 or 2; results are the same either way). Default:
+    /// 2 where the machine has two cores or more.
     pub threads: usize,
+    /// The second thread, started at the first step with `threads` ≥ 2 and kept: the same
+    /// half of each step runs on it every time, so its networks stay in its core's cache.
+    pool: Option<ForkJoin>,
 }
 
 impl ReprTrainer {
@@ -246,6 +251,7 @@ impl ReprTrainer {
             train,
             holdout,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get().min(2)),
+            pool: None,
         })
     }
 
@@ -351,6 +357,12 @@ impl ReprTrainer {
     /// On the CPU the step is computed by hand ([`super::by_hand`]); elsewhere as one candle
     /// graph ([`ReprTrainer::graph_step`], also the reference the tests compare against).
     pub fn step(&mut self) -> Result<ReprLosses> {
+        if self.threads >= 2 && self.pool.is_none() {
+            self.pool = Some(ForkJoin::new(2).map_err(|source| LearnError::Io {
+                context: "starting the representation trainer's second thread".into(),
+                source,
+            })?);
+        }
         let (out, grads) = if self.model.device().is_cpu() {
             self.hand_step()?
         } else {
@@ -460,8 +472,8 @@ impl ReprTrainer {
                 reg: Some((kl, mi)),
             })
         };
-        let threads = self.threads;
-        let (mut bs, (mut bs2, mut ba)) = both(threads, state, || Ok((next_state()?, action()?)))?;
+        let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
+        let (mut bs, (mut bs2, mut ba)) = both(pool, state, || Ok((next_state()?, action()?)))?;
         let coupling = Coupling::new(
             m,
             (&bs.post.z, &ba.post.z, &bs2.post.z),
@@ -473,7 +485,7 @@ impl ReprTrainer {
         self.check_finite(value)?;
         let (gs, ga, gs2) = &coupling.dz;
         both(
-            threads,
+            pool,
             || bs.finish(&m.enc_s, gs, l_kl),
             || {
                 Ok((
@@ -589,26 +601,51 @@ impl ReprTrainer {
             opt_ta.step(&mine_a.ascent_gradient(&z, c, b, &mut rng_a)?, None)?;
             Ok(())
         };
-        both(self.threads, state_half, action_half)?;
+        let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
+        both(pool, state_half, action_half)?;
         Ok(())
     }
 }
 
-/// Runs `first` and `second`, on two threads when `threads` ≥ 2.
-fn both<A: Send, B>(
-    threads: usize,
+/// Runs `first` and `second`: on the pool's worker and the calling thread when there is a
+/// pool, else one after the other. A panic in either is passed on to the caller.
+fn both<A: Send, B: Send>(
+    pool: Option<&ForkJoin>,
     first: impl FnOnce() -> Result<A> + Send,
-    second: impl FnOnce() -> Result<B>,
+    second: impl FnOnce() -> Result<B> + Send,
 ) -> Result<(A, B)> {
-    if threads < 2 {
+    let Some(pool) = pool.filter(|p| p.threads() >= 2) else {
         return Ok((first()?, second()?));
+    };
+    type Slot<R> = Mutex<Option<std::thread::Result<Result<R>>>>;
+    let (jobs, a, b): (_, Slot<A>, Slot<B>) = (
+        Mutex::new((Some(first), Some(second))),
+        Mutex::new(None),
+        Mutex::new(None),
+    );
+    fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+        m.lock().expect("representation job slot")
     }
-    std::thread::scope(|scope| {
-        let a = scope.spawn(first);
-        let b = second();
-        let a = a.join().expect("representation worker panicked")?;
-        Ok((a, b?))
-    })
+    pool.run(&|i| match i {
+        1 => {
+            let f = lock(&jobs).0.take();
+            *lock(&a) = f.map(|f| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+        }
+        0 => {
+            let f = lock(&jobs).1.take();
+            *lock(&b) = f.map(|f| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+        }
+        _ => {}
+    });
+    let done = "both halves ran";
+    let (a, b) = (a.into_inner(), b.into_inner());
+    let (a, b) = (
+        a.expect("job slot").expect(done),
+        b.expect("job slot").expect(done),
+    );
+    let a = a.unwrap_or_else(|p| std::panic::resume_unwind(p));
+    let b = b.unwrap_or_else(|p| std::panic::resume_unwind(p));
+    Ok((a?, b?))
 }
 
 /// One branch of the hand-computed main step: its code's pass, ∂loss/∂z so far (decoder and
