@@ -70,9 +70,12 @@ def main():
         return mean, logvar, mean + torch.exp(0.5 * logvar) * torch.randn_like(mean)
 
     def mine(t, key, z, cc, update):
-        perm = torch.randperm(z.shape[0])
-        joint = t(torch.cat([z, cc], 1)).squeeze(1)
-        marg = t(torch.cat([z, cc[perm]], 1)).squeeze(1)
+        # Joint rows (z_i, c_i) and marginal rows (z_i, c_perm(i)) through T as one batch, as
+        # irgail does.
+        b = z.shape[0]
+        perm = torch.randperm(b)
+        scores = t(torch.cat([torch.cat([z, cc], 1), torch.cat([z, cc[perm]], 1)], 0)).squeeze(1)
+        joint, marg = scores[:b], scores[b:]
         e = marg.exp().mean()
         m = e.item() if ma[key] is None else 0.99 * ma[key] + 0.01 * e.item()
         if update or ma[key] is None:
