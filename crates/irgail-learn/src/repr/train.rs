@@ -370,9 +370,7 @@ impl ReprTrainer {
         };
         // Encoders, decoders and dynamics only: T's gradients from this loss are discarded.
         self.opt.step_sum(&grads.iter().collect::<Vec<_>>(), None)?;
-        for _ in 0..self.model.cfg.mine_steps {
-            self.mine_step()?;
-        }
+        self.mine_steps()?;
         self.step += 1;
         Ok(out)
     }
@@ -576,30 +574,51 @@ impl ReprTrainer {
         Ok((out, vec![total.backward()?]))
     }
 
-    /// One step of T_s and T_a maximising their bounds, encoders frozen (by hand: the codes'
-    /// forward pass and T's gradient, no graph). The two halves share nothing but the batch,
-    /// so they run on two threads when `threads` ≥ 2; each draws its noise and permutation
-    /// from its own generator seeded here, so the result does not depend on the thread count.
-    fn mine_step(&mut self) -> Result<()> {
-        let rows = self
-            .train
-            .stratified(self.model.cfg.mine_batch_per_robot, &mut self.rng);
+    /// The `mine_steps` steps of T_s and T_a maximising their bounds, encoders frozen (by
+    /// hand: the codes' forward pass and T's gradient, no graph), each on a fresh stratified
+    /// batch. As the encoders do not change during them, each half encodes all its batches in
+    /// one pass first. T_s's steps need nothing from T_a's, so the state half (all its steps)
+    /// and the action half run on two threads when `threads` ≥ 2, meeting once; each draws its
+    /// noise and permutations from its own generator seeded here, so the result does not
+    /// depend on the thread count.
+    fn mine_steps(&mut self) -> Result<()> {
+        let steps = self.model.cfg.mine_steps;
+        if steps == 0 {
+            return Ok(());
+        }
+        let rows: Vec<usize> = (0..steps)
+            .flat_map(|_| {
+                self.train
+                    .stratified(self.model.cfg.mine_batch_per_robot, &mut self.rng)
+            })
+            .collect();
         let (s, a, _, c) = self.train.rows(&rows);
-        let mut rng_s = Pcg32::seed_from_u64(self.rng.random());
-        let mut rng_a = Pcg32::seed_from_u64(self.rng.random());
-        let (model, b, c) = (&self.model, rows.len(), &c[..]);
+        let seeds: [u64; 2] = [self.rng.random(), self.rng.random()];
+        let (model, n, c) = (&self.model, rows.len(), &c[..]);
+        let (b, cd) = (n / steps, model.dims.2);
+        // T's steps on consecutive batches of b rows of the codes z (dim columns).
+        let ascend = |mine: &mut Mine, opt: &mut Adam, z: &[f32], dim: usize, rng: &mut Pcg32| {
+            for k in 0..steps {
+                let (zk, ck) = (
+                    &z[k * b * dim..(k + 1) * b * dim],
+                    &c[k * b * cd..(k + 1) * b * cd],
+                );
+                opt.step(&mine.ascent_gradient(zk, ck, b, rng)?, None)?;
+            }
+            Ok(())
+        };
         let (zs, za) = (model.cfg.z_state, model.cfg.z_action);
         let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
         let state_half = move || -> Result<()> {
-            let z = Posterior::encode(&model.enc_s, (&s, c), b, zs, &mut rng_s)?.z;
-            opt_ts.step(&mine_s.ascent_gradient(&z, c, b, &mut rng_s)?, None)?;
-            Ok(())
+            let mut rng = Pcg32::seed_from_u64(seeds[0]);
+            let z = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?.z;
+            ascend(mine_s, opt_ts, &z, zs, &mut rng)
         };
         let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
         let action_half = move || -> Result<()> {
-            let z = Posterior::encode(&model.enc_a, (&a, c), b, za, &mut rng_a)?.z;
-            opt_ta.step(&mine_a.ascent_gradient(&z, c, b, &mut rng_a)?, None)?;
-            Ok(())
+            let mut rng = Pcg32::seed_from_u64(seeds[1]);
+            let z = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?.z;
+            ascend(mine_a, opt_ta, &z, za, &mut rng)
         };
         let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
         both(pool, state_half, action_half)?;
