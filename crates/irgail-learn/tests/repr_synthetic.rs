@@ -132,10 +132,12 @@ fn rotated_random_walk() -> Transitions {
 /// With the KL weight at 0 (no prior pulling the codes towards one shape), the action code
 /// without the MI gradient carries the robot (the encoder folds R(θ) into z_a); with the gradient
 /// it does not. Measured (seed 5, 3000 steps, probe on held-out sampled codes), R²(c | z_a)
-/// with / without the gradient: −0.04 / 0.83 with the split main step; −0.04 / 0.79 at commit
-/// f995a86 (other random streams); with candle's unseeded sampler 0.00 / 0.82 and −0.05 / 0.62
-/// on two seeds. z_s moves the same way but by less and not always (0.39 / 0.49, 0.25 / 0.61,
-/// 0.47 / 0.42), so it is printed, not asserted; see docs/representation.md.
+/// with / without the gradient: −0.04 / 0.78 at commit 61e7fb9 (the step computed by hand,
+/// MINE batches drawn up front); −0.04 / 0.83 with candle's split main step; −0.04 / 0.79 at
+/// commit f995a86 (other random streams); with candle's unseeded sampler 0.00 / 0.82 and
+/// −0.05 / 0.62 on two seeds. z_s moves the same way but by less and not always (0.31 / 0.35,
+/// 0.39 / 0.49, 0.25 / 0.61, 0.47 / 0.42), so it is printed, not asserted; see
+/// docs/representation.md.
 #[test]
 fn turning_the_mi_gradient_off_lets_c_into_the_action_code() {
     let data = rotated_random_walk();
