@@ -14,6 +14,7 @@ use super::config::{ReprConfig, MINE_ACTIVATION};
 use super::mine::{Mine, MineSpec, MineTerms};
 use super::model::{ReprModel, Standardizer};
 use crate::adam::Adam;
+use crate::mlp::Mlp;
 use crate::{LearnError, Result};
 use candle_core::{backprop::GradStore, Device, Tensor};
 use candle_nn::VarMap;
@@ -407,69 +408,21 @@ impl ReprTrainer {
         let (s, a, s2, c) = self.train.rows(&rows);
         let (b, c) = (rows.len(), &c[..]);
         let m = &self.model;
-        let (zs, za) = (cfg.z_state, cfg.z_action);
-        let (l_rec, l_kl, l_mi) = (
-            cfg.lambda_recon as f32,
-            cfg.lambda_kl as f32,
-            cfg.lambda_disent as f32,
+        let l_rec = cfg.lambda_recon;
+        let reg = |mine| Regularisers {
+            mine,
+            lambda_kl: cfg.lambda_kl,
+            lambda_mi: cfg.lambda_disent,
+            mi_gradient: cfg.mi_gradient,
+        };
+        let (reg_s, reg_a) = (reg(&mut self.mine_s), reg(&mut self.mine_a));
+        let (st, act) = (
+            (&m.enc_s, &m.dec_s, cfg.z_state),
+            (&m.enc_a, &m.dec_a, cfg.z_action),
         );
-        let (mine_s, mine_a) = (&mut self.mine_s, &mut self.mine_a);
-        let state = move || -> Result<HandBranch> {
-            let mut rng = Pcg32::seed_from_u64(seeds[0]);
-            let post = Posterior::encode(&m.enc_s, (&s, c), b, zs, &mut rng)?;
-            let mut grads = GradStore::default();
-            let (rec, mut dz) = reconstruction(&m.dec_s, (&post.z, c), &s, b, l_rec, &mut grads)?;
-            let kl = post.kl();
-            let mi = mine_s.descent_terms(&post.z, c, b, &mut rng, cfg.mi_gradient)?;
-            if let Some(d) = &mi.dz {
-                dz.iter_mut().zip(d).for_each(|(g, d)| *g += l_mi * d);
-            }
-            let value =
-                cfg.lambda_recon * rec + cfg.lambda_kl * kl + cfg.lambda_disent * mi.surrogate;
-            Ok(HandBranch {
-                post,
-                dz,
-                grads,
-                value,
-                rec,
-                reg: Some((kl, mi)),
-            })
-        };
-        let next_state = move || -> Result<HandBranch> {
-            let mut rng = Pcg32::seed_from_u64(seeds[1]);
-            let post = Posterior::encode(&m.enc_s, (&s2, c), b, zs, &mut rng)?;
-            let mut grads = GradStore::default();
-            let (rec, dz) = reconstruction(&m.dec_s, (&post.z, c), &s2, b, l_rec, &mut grads)?;
-            let value = cfg.lambda_recon * rec;
-            Ok(HandBranch {
-                post,
-                dz,
-                grads,
-                value,
-                rec,
-                reg: None,
-            })
-        };
-        let mut action = move || -> Result<HandBranch> {
-            let mut rng = Pcg32::seed_from_u64(seeds[2]);
-            let post = Posterior::encode(&m.enc_a, (&a, c), b, za, &mut rng)?;
-            let mut grads = GradStore::default();
-            let (rec, mut dz) = reconstruction(&m.dec_a, (&post.z, c), &a, b, 1.0, &mut grads)?;
-            let kl = post.kl();
-            let mi = mine_a.descent_terms(&post.z, c, b, &mut rng, cfg.mi_gradient)?;
-            if let Some(d) = &mi.dz {
-                dz.iter_mut().zip(d).for_each(|(g, d)| *g += l_mi * d);
-            }
-            let value = rec + cfg.lambda_kl * kl + cfg.lambda_disent * mi.surrogate;
-            Ok(HandBranch {
-                post,
-                dz,
-                grads,
-                value,
-                rec,
-                reg: Some((kl, mi)),
-            })
-        };
+        let state = move || HandBranch::forward(st, (&s, c), b, l_rec, Some(reg_s), seeds[0]);
+        let next_state = move || HandBranch::forward(st, (&s2, c), b, l_rec, None, seeds[1]);
+        let action = move || HandBranch::forward(act, (&a, c), b, 1.0, Some(reg_a), seeds[2]);
         let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
         let (mut bs, (mut bs2, mut ba)) = both(pool, state, || Ok((next_state()?, action()?)))?;
         let coupling = Coupling::new(
@@ -484,13 +437,8 @@ impl ReprTrainer {
         let (gs, ga, gs2) = &coupling.dz;
         both(
             pool,
-            || bs.finish(&m.enc_s, gs, l_kl),
-            || {
-                Ok((
-                    bs2.finish(&m.enc_s, gs2, 0.0)?,
-                    ba.finish(&m.enc_a, ga, l_kl)?,
-                ))
-            },
+            || bs.finish(&m.enc_s, gs),
+            || Ok((bs2.finish(&m.enc_s, gs2)?, ba.finish(&m.enc_a, ga)?)),
         )?;
         let ((kl_s, mi_s), (kl_a, mi_a)) = (bs.regularisers(), ba.regularisers());
         let out = ReprLosses {
@@ -675,17 +623,69 @@ struct HandBranch {
     grads: GradStore,
     value: f64,
     rec: f64,
+    /// The weight of the KL term (0 for the s' branch, which has none).
+    kl_weight: f32,
     /// KL and MINE terms (state and action branches).
     reg: Option<(f64, MineTerms)>,
 }
 
+/// The KL and MINE terms of a branch (state and action): T, the weights, and whether MINE's
+/// gradient reaches the code.
+struct Regularisers<'a> {
+    mine: &'a mut Mine,
+    lambda_kl: f64,
+    lambda_mi: f64,
+    mi_gradient: bool,
+}
+
 impl HandBranch {
-    /// Adds the coupling term's `dz` and back-propagates through the encoder (KL weighted by
-    /// `kl_weight`).
-    fn finish(&mut self, enc: &crate::mlp::Mlp, dz: &[f32], kl_weight: f32) -> Result<()> {
+    /// A branch's forward pass and its backward pass through the decoder (and T): the code of
+    /// `b` rows `(x, c)` from `enc` (`dim` wide, noise seeded by `seed`), ½‖Γ(z, c) − x‖²
+    /// weighted by `rec_weight`, and with `reg` the KL term and MINE's surrogate.
+    fn forward(
+        (enc, dec, dim): (&Mlp, &Mlp, usize),
+        (x, c): (&[f32], &[f32]),
+        b: usize,
+        rec_weight: f64,
+        reg: Option<Regularisers>,
+        seed: u64,
+    ) -> Result<Self> {
+        let mut rng = Pcg32::seed_from_u64(seed);
+        let post = Posterior::encode(enc, (x, c), b, dim, &mut rng)?;
+        let mut grads = GradStore::default();
+        let (rec, mut dz) = reconstruction(dec, (&post.z, c), x, b, rec_weight as f32, &mut grads)?;
+        let mut value = rec_weight * rec;
+        let (mut kl_weight, mut terms) = (0.0, None);
+        if let Some(r) = reg {
+            let kl = post.kl();
+            let mi = r
+                .mine
+                .descent_terms(&post.z, c, b, &mut rng, r.mi_gradient)?;
+            if let Some(d) = &mi.dz {
+                let l = r.lambda_mi as f32;
+                dz.iter_mut().zip(d).for_each(|(g, d)| *g += l * d);
+            }
+            value += r.lambda_kl * kl + r.lambda_mi * mi.surrogate;
+            kl_weight = r.lambda_kl as f32;
+            terms = Some((kl, mi));
+        }
+        Ok(Self {
+            post,
+            dz,
+            grads,
+            value,
+            rec,
+            kl_weight,
+            reg: terms,
+        })
+    }
+
+    /// Adds the coupling term's `dz` and back-propagates through the encoder `enc` (with the
+    /// KL term's gradient where the branch has one).
+    fn finish(&mut self, enc: &Mlp, dz: &[f32]) -> Result<()> {
         self.dz.iter_mut().zip(dz).for_each(|(g, d)| *g += d);
         self.post
-            .backward(enc, &self.dz, kl_weight, &mut self.grads)
+            .backward(enc, &self.dz, self.kl_weight, &mut self.grads)
     }
 
     fn regularisers(&self) -> (f64, &MineTerms) {
