@@ -36,7 +36,8 @@ crate::simd::wide_fn!(
 fn elu_portable(v: &mut [f32]) {
     for x in v {
         let e = exp(x.min(0.0)) - 1.0;
-        *x = if *x > 0.0 { *x } else { e };
+        // NaN stays NaN (it fails `x <= 0`), so that it reaches the loss.
+        *x = if *x <= 0.0 { e } else { *x };
     }
 }
 

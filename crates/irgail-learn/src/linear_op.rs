@@ -218,7 +218,7 @@ fn add_bias_portable(y: &mut [f32], b: &[f32]) {
 }
 
 crate::simd::wide_fn!(
-    /// y[r] += b for every row r, then max(0, ·) if `relu`, in one pass.
+    /// y[r] += b for every row r, then ReLU if `relu` (NaN stays NaN), in one pass.
     fn add_bias_act(y: &mut [f32], b: &[f32], relu: bool) => add_bias_act_portable
 );
 
@@ -226,9 +226,12 @@ crate::simd::wide_fn!(
 fn add_bias_act_portable(y: &mut [f32], b: &[f32], relu: bool) {
     for row in y.chunks_mut(b.len()) {
         if relu {
-            row.iter_mut()
-                .zip(b)
-                .for_each(|(v, bias)| *v = (*v + bias).max(0.0));
+            // Not `max(0.0)`, which turns NaN into 0: a NaN must reach the loss, where it stops
+            // training (a NaN weight otherwise hides as a dead unit).
+            row.iter_mut().zip(b).for_each(|(v, bias)| {
+                let t = *v + bias;
+                *v = if t < 0.0 { 0.0 } else { t };
+            });
         } else {
             row.iter_mut().zip(b).for_each(|(v, bias)| *v += bias);
         }
@@ -329,6 +332,16 @@ mod tests {
         column_sums(&m, &mut p);
         column_sums_portable(&m, &mut q);
         assert!(same(&p, &q), "column sums");
+    }
+
+    /// A NaN input comes out NaN through every activation (so that it reaches the loss).
+    #[test]
+    fn nan_passes_through_every_activation() {
+        let (x, w, b) = ([f32::NAN, 1.0], [1.0f32, 1.0], [0.0f32]);
+        for act in [Fused::Identity, Fused::Tanh, Fused::Relu, Fused::Elu] {
+            let y = forward(&x, &w, &b, (1, 2, 1), act);
+            assert!(y[0].is_nan(), "{act:?}: {}", y[0]);
+        }
     }
 
     /// A data input (tracking nothing) gets no dx, and W's and b's gradients are unchanged.

@@ -818,4 +818,52 @@ mod tests {
         );
         assert_ne!(one, run(8, 1), "another seed, other losses");
     }
+
+    /// A non-finite loss (here from a poisoned decoder weight) stops the step with a
+    /// `Diverged` error naming the update, before any parameter moves: the caller keeps its
+    /// last good checkpoint (`irgail train-repr` does).
+    #[test]
+    fn a_non_finite_loss_stops_the_step_before_any_update() {
+        for threads in [1, 2] {
+            let mut tr =
+                ReprTrainer::new(ReprConfig::default(), &two_robots(), 1, &Device::Cpu).unwrap();
+            tr.threads = threads;
+            tr.step().unwrap();
+            let vars = named_vars(&tr.model.vars);
+            let (_, w) = vars.iter().find(|(k, _)| k == "dec_s.0.weight").unwrap();
+            let mut poisoned = w
+                .as_tensor()
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>()
+                .unwrap();
+            poisoned[0] = f32::NAN;
+            w.set(&Tensor::from_vec(poisoned, w.as_tensor().dims(), &Device::Cpu).unwrap())
+                .unwrap();
+            let snapshot = |tr: &ReprTrainer| -> Vec<(String, Vec<f32>)> {
+                let mut v: Vec<_> = tr
+                    .tensors()
+                    .unwrap()
+                    .into_iter()
+                    .map(|(k, t)| (k, t.flatten_all().unwrap().to_vec1::<f32>().unwrap()))
+                    .collect();
+                v.sort_by(|a, b| a.0.cmp(&b.0));
+                v
+            };
+            let before = snapshot(&tr);
+            let err = tr.step().unwrap_err();
+            assert!(
+                matches!(err, LearnError::Diverged { update: 2, .. }),
+                "{err}"
+            );
+            assert!(err.to_string().contains("representation loss"), "{err}");
+            assert_eq!(tr.step, 1);
+            let after = snapshot(&tr);
+            assert_eq!(before.len(), after.len());
+            for ((k, a), (_, b)) in before.iter().zip(&after) {
+                let same = a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "{k} changed after the failed step");
+            }
+        }
+    }
 }
