@@ -99,20 +99,8 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
             }
             Err(e) => return Err(e.into()),
         };
-        writeln!(
-            log,
-            "{},{},{},{},{},{},{},{},{},{}",
-            l.step,
-            l.total,
-            l.rec_state,
-            l.rec_next_state,
-            l.rec_action,
-            l.dynamics,
-            l.kl_state,
-            l.kl_action,
-            l.mi_state,
-            l.mi_action
-        )?;
+        let terms: Vec<String> = l.terms().iter().map(f64::to_string).collect();
+        writeln!(log, "{},{}", l.step, terms.join(","))?;
         bar.set_position(l.step as u64);
         if l.step % 50 == 0 {
             bar.set_message(format!(

@@ -31,6 +31,23 @@ fn leading_columns(m: &[f32], batch: usize, cols: usize) -> Vec<f32> {
         .collect()
 }
 
+/// ½‖p − q‖² summed over columns and averaged over `batch` rows, and `weight` times its
+/// gradient with respect to p, (p − q)·weight/B.
+fn half_squared_error(p: &[f32], q: &[f32], batch: usize, weight: f32) -> (f64, Vec<f32>) {
+    let k = weight / batch as f32;
+    let mut sum = 0.0f64;
+    let grad = p
+        .iter()
+        .zip(q)
+        .map(|(p, q)| {
+            let d = p - q;
+            sum += (d * d) as f64;
+            k * d
+        })
+        .collect();
+    (0.5 * sum / batch as f64, grad)
+}
+
 /// A Gaussian encoder's pass on a batch (outputs [mean, raw log-variance]) and its
 /// reparameterised sample, as `ReprModel::encode_*` and `Gaussian::sample` compute them.
 pub(crate) struct Posterior {
@@ -122,25 +139,11 @@ pub(crate) fn reconstruction(
     grads: &mut GradStore,
 ) -> Result<(f64, Vec<f32>)> {
     let trace = dec.forward_traced(rows_with(z, c, batch), batch)?;
-    let k = weight / batch as f32;
-    let mut sum = 0.0f64;
-    let dy: Vec<f32> = trace
-        .output()
-        .iter()
-        .zip(y)
-        .map(|(p, q)| {
-            let d = p - q;
-            sum += (d * d) as f64;
-            k * d
-        })
-        .collect();
+    let (rec, dy) = half_squared_error(trace.output(), y, batch, weight);
     let dx = dec
         .backward_traced(&trace, dy, Some(grads), true)?
         .expect("the input gradient was asked for");
-    Ok((
-        0.5 * sum / batch as f64,
-        leading_columns(&dx, batch, z.len() / batch),
-    ))
+    Ok((rec, leading_columns(&dx, batch, z.len() / batch)))
 }
 
 /// The coupling term λ2·½‖F(z_s, z_a) − z_s'‖² (rows averaged) + wd·½‖W_F‖² on the codes.
@@ -176,18 +179,7 @@ impl Coupling {
                 )
             })
         })??;
-        let k = lambda_dyn / batch as f32;
-        let mut sum = 0.0f64;
-        let dpred: Vec<f32> = pred
-            .iter()
-            .zip(zs2)
-            .map(|(p, q)| {
-                let r = p - q;
-                sum += (r * r) as f64;
-                k * r
-            })
-            .collect();
-        let dynamics = 0.5 * sum / batch as f64;
+        let (dynamics, dpred) = half_squared_error(&pred, zs2, batch, lambda_dyn);
         let l2 = 0.5 * wv.iter().map(|&v| (v * v) as f64).sum::<f64>();
         let (dx, params) = linear_op::backward(
             &x,

@@ -344,32 +344,35 @@ mod tests {
         }
     }
 
+    /// A small T (z of 3, c of 2, hidden 16-8 ELU) with the given bound, initialised from `seed`
+    /// (so that two calls give the same network).
+    fn twin(bound: MineBound, seed: u64) -> Mine {
+        let spec = MineSpec {
+            hidden: &[16, 8],
+            activation: Activation::Elu,
+            bound,
+            ma_rate: 0.01,
+        };
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        Mine::new(3, 2, &spec, &mut rng, &Device::Cpu).unwrap()
+    }
+
+    fn normals(rng: &mut rand_pcg::Pcg64, n: usize) -> Vec<f32> {
+        (0..n)
+            .map(|_| rng.sample::<f32, _>(StandardNormal))
+            .collect()
+    }
+
     /// The hand-written T gradient equals candle's gradient of −surrogate (same permutation,
     /// same moving average), for both bounds and over consecutive steps (the average moves).
     #[test]
     fn the_hand_written_ascent_gradient_is_candles() {
-        let dev = Device::Cpu;
         for bound in [MineBound::DonskerVaradhan, MineBound::FDivergence] {
-            let spec = MineSpec {
-                hidden: &[16, 8],
-                activation: Activation::Elu,
-                bound,
-                ma_rate: 0.01,
-            };
-            let new = || {
-                let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
-                Mine::new(3, 2, &spec, &mut rng, &dev).unwrap()
-            };
-            let (mut by_graph, mut by_hand) = (new(), new());
-            let mut data_rng = rand_pcg::Pcg64::seed_from_u64(9);
+            let (mut by_graph, mut by_hand) = (twin(bound, 4), twin(bound, 4));
+            let (dev, mut data_rng) = (Device::Cpu, rand_pcg::Pcg64::seed_from_u64(9));
             let b = 37;
             for step in 0..3 {
-                let mut r = |n: usize| -> Vec<f32> {
-                    (0..n)
-                        .map(|_| data_rng.sample::<f32, _>(StandardNormal))
-                        .collect()
-                };
-                let (z, c) = (r(b * 3), r(b * 2));
+                let (z, c) = (normals(&mut data_rng, b * 3), normals(&mut data_rng, b * 2));
                 let (zt, ct) = (
                     Tensor::from_vec(z.clone(), (b, 3), &dev).unwrap(),
                     Tensor::from_vec(c.clone(), (b, 2), &dev).unwrap(),
@@ -416,28 +419,12 @@ mod tests {
     /// its first batch, as in `eval` without `update_average`.
     #[test]
     fn the_hand_written_code_gradient_is_candles() {
-        let dev = Device::Cpu;
         for bound in [MineBound::DonskerVaradhan, MineBound::FDivergence] {
-            let spec = MineSpec {
-                hidden: &[16, 8],
-                activation: Activation::Elu,
-                bound,
-                ma_rate: 0.01,
-            };
-            let new = || {
-                let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
-                Mine::new(3, 2, &spec, &mut rng, &dev).unwrap()
-            };
-            let (mut by_graph, mut by_hand) = (new(), new());
-            let mut data_rng = rand_pcg::Pcg64::seed_from_u64(10);
+            let (mut by_graph, mut by_hand) = (twin(bound, 5), twin(bound, 5));
+            let (dev, mut data_rng) = (Device::Cpu, rand_pcg::Pcg64::seed_from_u64(10));
             let b = 29;
             for step in 0..3 {
-                let mut r = |n: usize| -> Vec<f32> {
-                    (0..n)
-                        .map(|_| data_rng.sample::<f32, _>(StandardNormal))
-                        .collect()
-                };
-                let (z, c) = (r(b * 3), r(b * 2));
+                let (z, c) = (normals(&mut data_rng, b * 3), normals(&mut data_rng, b * 2));
                 let zv = candle_core::Var::from_tensor(
                     &Tensor::from_vec(z.clone(), (b, 3), &dev).unwrap(),
                 )

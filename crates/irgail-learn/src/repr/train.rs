@@ -50,6 +50,23 @@ pub struct ReprLosses {
     pub mi_action: f64,
 }
 
+impl ReprLosses {
+    /// The terms after the step, in the field order (`losses.csv`'s columns after `step`).
+    pub fn terms(&self) -> [f64; 9] {
+        [
+            self.total,
+            self.rec_state,
+            self.rec_next_state,
+            self.rec_action,
+            self.dynamics,
+            self.kl_state,
+            self.kl_action,
+            self.mi_state,
+            self.mi_action,
+        ]
+    }
+}
+
 /// Standardised training data grouped by robot, as tensors-to-be.
 pub struct ReprData {
     /// Standardised s, a, s', c, row-major.
@@ -764,20 +781,7 @@ mod tests {
             }
             let (lh, gh) = hand.hand_step().unwrap();
             let (lg, gg) = graph.graph_step().unwrap();
-            let terms = |l: &ReprLosses| {
-                [
-                    l.total,
-                    l.rec_state,
-                    l.rec_next_state,
-                    l.rec_action,
-                    l.dynamics,
-                    l.kl_state,
-                    l.kl_action,
-                    l.mi_state,
-                    l.mi_action,
-                ]
-            };
-            for (h, g) in terms(&lh).into_iter().zip(terms(&lg)) {
+            for (h, g) in lh.terms().into_iter().zip(lg.terms()) {
                 assert!(
                     (h - g).abs() < 1e-5 * (1.0 + g.abs()),
                     "loss terms {lh:?} vs {lg:?}"
