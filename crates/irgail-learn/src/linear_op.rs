@@ -164,17 +164,14 @@ pub(crate) fn forward(
 ) -> Vec<f32> {
     // y = x · Wᵀ: element (k = i, n = o) of Wᵀ is W[o, i].
     let mut y = product((batch, out, inp), x, (inp, 1), w, (1, inp));
+    add_bias_act(&mut y, b, act == Fused::Relu);
     match act {
         Fused::Tanh => {
-            add_bias(&mut y, b);
             let pre = y.clone();
             crate::fast_tanh::tanh_slice(&pre, &mut y);
         }
-        Fused::Elu => {
-            add_bias(&mut y, b);
-            crate::fast_exp::elu_in_place(&mut y);
-        }
-        Fused::Identity | Fused::Relu => add_bias_act(&mut y, b, act == Fused::Relu),
+        Fused::Elu => crate::fast_exp::elu_in_place(&mut y),
+        Fused::Identity | Fused::Relu => {}
     }
     y
 }
@@ -203,18 +200,6 @@ pub(crate) fn backward(
         (dw, db)
     });
     (dx, params)
-}
-
-crate::simd::wide_fn!(
-    /// y[r] += b for every row r.
-    fn add_bias(y: &mut [f32], b: &[f32]) => add_bias_portable
-);
-
-#[inline(always)]
-fn add_bias_portable(y: &mut [f32], b: &[f32]) {
-    for row in y.chunks_mut(b.len()) {
-        row.iter_mut().zip(b).for_each(|(v, bias)| *v += bias);
-    }
 }
 
 crate::simd::wide_fn!(

@@ -91,11 +91,7 @@ impl ReprData {
         norm: &(Standardizer, Standardizer, Standardizer),
     ) -> Self {
         let (od, ad, cd) = (t.obs_dim, t.act_dim, t.cfg_dim);
-        let pick = |v: &[f32], w: usize| -> Vec<f32> {
-            rows.iter()
-                .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
-                .collect()
-        };
+        let pick = |v: &[f32], w: usize| gather(v, w, rows);
         let robots = rows
             .iter()
             .map(|&i| t.robot[i] as usize)
@@ -119,18 +115,11 @@ impl ReprData {
     /// (s, a, s', c) of the given rows, row-major.
     pub fn rows(&self, rows: &[usize]) -> (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) {
         let (od, ad, cd) = self.dims;
-        let g = |v: &[f32], w: usize| {
-            let mut out = Vec::with_capacity(rows.len() * w);
-            for &i in rows {
-                out.extend_from_slice(&v[i * w..(i + 1) * w]);
-            }
-            out
-        };
         (
-            g(&self.s, od),
-            g(&self.a, ad),
-            g(&self.s_next, od),
-            g(&self.c, cd),
+            gather(&self.s, od, rows),
+            gather(&self.a, ad, rows),
+            gather(&self.s_next, od, rows),
+            gather(&self.c, cd, rows),
         )
     }
 
@@ -158,6 +147,15 @@ impl ReprData {
             })
             .collect()
     }
+}
+
+/// Rows `rows` of a row-major matrix `v` of width `w`, in that order.
+fn gather(v: &[f32], w: usize, rows: &[usize]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(rows.len() * w);
+    for &i in rows {
+        out.extend_from_slice(&v[i * w..(i + 1) * w]);
+    }
+    out
 }
 
 /// Splits each robot's rows: the last `fraction` of them (in file order) are held out.
@@ -223,12 +221,7 @@ impl ReprTrainer {
             return Err(LearnError::config("dataset", "empty", "needs transitions"));
         }
         let (train_rows, held_rows) = split_holdout(t, cfg.holdout_fraction);
-        let pick = |v: &[f32], w: usize| -> Vec<f32> {
-            train_rows
-                .iter()
-                .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
-                .collect()
-        };
+        let pick = |v: &[f32], w: usize| gather(v, w, &train_rows);
         let norm = (
             Standardizer::fit(&pick(&t.s, t.obs_dim), t.obs_dim),
             Standardizer::fit(&pick(&t.a, t.act_dim), t.act_dim),
