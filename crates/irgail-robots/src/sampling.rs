@@ -88,6 +88,65 @@ impl Ball {
         self.draw(family, n, seed, |d| d <= self.radius)
     }
 
+    /// `n` robots drawn uniformly from the whole configuration space (the unit cube).
+    pub fn sample_space(
+        family: Family,
+        n: usize,
+        seed: u64,
+    ) -> Result<Vec<RobotConfig>, RobotError> {
+        let whole = Ball {
+            centre: vec![0.5; family.params().len()],
+            radius: f64::INFINITY,
+            outside_min: 0.0,
+        };
+        whole.draw(family, n, seed, |_| true)
+    }
+
+    /// `n` extrapolation targets spread over directions: from 256 robots drawn as by
+    /// [`Ball::sample_outside`], first the one whose factors are largest on average (the
+    /// longest, heaviest, strongest robot; the authors' IDP target is longer and heavier than
+    /// its experts), then each time the candidate farthest from those already chosen.
+    pub fn sample_outside_spread(
+        &self,
+        family: Family,
+        n: usize,
+        seed: u64,
+    ) -> Result<Vec<RobotConfig>, RobotError> {
+        let pool = self.sample_outside(family, 256.max(n), seed)?;
+        let u: Vec<Vec<f64>> = pool.iter().map(RobotConfig::normalised).collect();
+        let dist = |a: &[f64], b: &[f64]| -> f64 {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let mut picked: Vec<usize> = Vec::with_capacity(n);
+        if n > 0 {
+            let first = (0..u.len())
+                .max_by(|&a, &b| mean(&u[a]).total_cmp(&mean(&u[b])))
+                .expect("a non-empty pool");
+            picked.push(first);
+        }
+        while picked.len() < n {
+            let next = (0..u.len())
+                .filter(|i| !picked.contains(i))
+                .max_by(|&a, &b| {
+                    let d = |i: usize| {
+                        picked
+                            .iter()
+                            .map(|&p| dist(&u[i], &u[p]))
+                            .fold(f64::INFINITY, f64::min)
+                    };
+                    d(a).total_cmp(&d(b))
+                })
+                .expect("more candidates than targets");
+            picked.push(next);
+        }
+        Ok(picked.into_iter().map(|i| pool[i].clone()).collect())
+    }
+
     /// `n` robots drawn uniformly from the cube at least `outside_min` from the centre
     /// (extrapolation targets).
     pub fn sample_outside(
@@ -121,6 +180,29 @@ mod tests {
             assert_ne!(inside, ball.sample_inside(family, 50, 3).unwrap());
             // Inside samples spread over the ball, not only its centre.
             assert!(inside.iter().any(|c| ball.distance(c) > 0.1), "{family}");
+            // The whole space: some robots in B, some beyond the extrapolation threshold.
+            let space = Ball::sample_space(family, 200, 4).unwrap();
+            assert!(space.iter().any(|c| ball.contains(c)), "{family}");
+            assert!(space.iter().any(|c| ball.distance(c) > 0.35), "{family}");
+        }
+    }
+
+    /// Spread extrapolation targets: outside B, the first larger than B's centre in every
+    /// factor on average, the second on the other side of the centre from it.
+    #[test]
+    fn spread_targets_go_in_different_directions() {
+        for family in Family::ALL {
+            let ball = Ball::default_for(family);
+            let t = ball.sample_outside_spread(family, 3, 7002).unwrap();
+            assert_eq!(t.len(), 3);
+            assert!(t.iter().all(|c| ball.distance(c) >= 0.35), "{family}");
+            let centred =
+                |c: &RobotConfig| -> Vec<f64> { c.normalised().iter().map(|u| u - 0.5).collect() };
+            let (a, b) = (centred(&t[0]), centred(&t[1]));
+            assert!(a.iter().sum::<f64>() > 0.0, "{family}: {a:?}");
+            let dot: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert!(dot < 0.0, "{family}: {a:?} and {b:?} point the same way");
+            assert_eq!(t, ball.sample_outside_spread(family, 3, 7002).unwrap());
         }
     }
 }

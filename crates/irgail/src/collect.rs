@@ -46,6 +46,10 @@ pub struct CollectArgs {
     /// Random-policy steps per robot.
     #[arg(long, default_value_t = 4000)]
     pub random_steps: usize,
+    /// More random-policy robots, drawn uniformly from the whole configuration space (not only
+    /// B; a deviation from the paper, which samples them in B), `--random-steps` each.
+    #[arg(long, default_value_t = 0)]
+    pub space_robots: usize,
     /// Expert steps per expert mixed into the representation data.
     #[arg(long, default_value_t = 2000)]
     pub expert_repr_steps: usize,
@@ -261,9 +265,15 @@ pub fn run(args: &CollectArgs) -> Result<()> {
         )?;
     }
 
-    // Representation data: random rollouts on robots from B, then expert rollouts.
+    // Representation data: random rollouts on robots from B (and from the whole space), then
+    // expert rollouts.
     let ball = Ball::default_for(args.robot);
-    let robots = ball.sample_inside(args.robot, args.random_robots, args.seed)?;
+    let mut robots = ball.sample_inside(args.robot, args.random_robots, args.seed)?;
+    robots.extend(Ball::sample_space(
+        args.robot,
+        args.space_robots,
+        args.seed + 1,
+    )?);
     let mut repr = Transitions::new(od, ad, cfg_dim);
     let mut sources = Vec::new();
     let mut next_episode = 0;

@@ -139,8 +139,59 @@ fn mode_label(m: Mode) -> &'static str {
     }
 }
 
-/// The Markdown table: each cell "ours (paper)", ours as mean ± std over seeds × targets.
+/// Which reference a score is normalised by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Norm {
+    /// Each target's own expert (PPO with the true reward on the target).
+    Target,
+    /// The experts' pooled demonstrations on their own robots (the paper's).
+    Pooled,
+}
+
+fn cell_text(r: &Results, mode: Mode, v: Variant, norm: Norm) -> Option<(f64, f64)> {
+    let c = r.cell(mode, v)?;
+    match norm {
+        Norm::Pooled => Some((c.mean, c.std)),
+        Norm::Target => c.target,
+    }
+}
+
+/// Both Markdown tables: against each target's own expert (where the experiments have it),
+/// then against the pooled demonstrations as in the paper.
 pub fn markdown(results: &[Results]) -> String {
+    let mut s = String::new();
+    if results
+        .iter()
+        .any(|r| r.cells.iter().any(|c| c.target.is_some()))
+    {
+        s.push_str("Normalised by each target's own expert (PPO with the true reward on the target, the experts' budget):\n\n");
+        s.push_str(&markdown_norm(results, Norm::Target));
+        s.push_str("\nNormalised by the experts' pooled demonstrations on their own robots (the paper's normalisation):\n\n");
+    }
+    s.push_str(&markdown_norm(results, Norm::Pooled));
+    s.push_str(&format!("\nCells: ours as mean ± std of the normalised return over seeds × targets; the paper's Table 1 in parentheses. The paper's ablation: {PAPER_NO_DYN}.\n"));
+    for r in results {
+        s.push_str(&format!(
+            "\n{} ({}), budget {}, {} seed(s), {} runs: R_expert {:.1} (pooled), target experts {} (int.) / {} (ext.), R_random {} (int.) / {} (ext.); {}.",
+            r.family,
+            r.obs,
+            r.budget,
+            r.seeds,
+            r.runs.len(),
+            r.reference.expert_return,
+            fmt_list(&r.reference.target_expert_interpolation),
+            fmt_list(&r.reference.target_expert_extrapolation),
+            fmt_list(&r.reference.random_interpolation),
+            fmt_list(&r.reference.random_extrapolation),
+            r.code_version
+        ));
+    }
+    s.push('\n');
+    s
+}
+
+/// One Markdown table: each cell "ours (paper)", ours as mean ± std over seeds × targets.
+pub fn markdown_norm(results: &[Results], norm: Norm) -> String {
     let mut s = String::from("| mode | algorithm |");
     for (label, ..) in COLUMNS {
         s.push_str(&format!(" {label} |"));
@@ -153,8 +204,8 @@ pub fn markdown(results: &[Results]) -> String {
         #[allow(clippy::needless_range_loop)]
         for col in 0..COLUMNS.len() {
             let ours = find(results, col)
-                .and_then(|r| r.cell(mode, v))
-                .map(|c| format!("{:.2}±{:.2}", c.mean, c.std))
+                .and_then(|r| cell_text(r, mode, v, norm))
+                .map(|(m, sd)| format!("{m:.2}±{sd:.2}"))
                 .unwrap_or_else(|| "–".into());
             let paper = paper_row
                 .map(|r| {
@@ -166,22 +217,6 @@ pub fn markdown(results: &[Results]) -> String {
         }
         s.push('\n');
     }
-    s.push_str(&format!("\nCells: ours as mean ± std of the normalised return over seeds × targets; the paper's Table 1 in parentheses. The paper's ablation: {PAPER_NO_DYN}.\n"));
-    for r in results {
-        s.push_str(&format!(
-            "\n{} ({}), budget {}, {} seed(s), {} runs: R_expert {:.1}, R_random {} (int.) / {} (ext.); {}.",
-            r.family,
-            r.obs,
-            r.budget,
-            r.seeds,
-            r.runs.len(),
-            r.reference.expert_return,
-            fmt_list(&r.reference.random_interpolation),
-            fmt_list(&r.reference.random_extrapolation),
-            r.code_version
-        ));
-    }
-    s.push('\n');
     s
 }
 

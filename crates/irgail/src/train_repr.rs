@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use candle_core::Device;
 use irgail_core::dataset;
 use irgail_learn::repr::probe::report;
-use irgail_learn::repr::{ReprConfig, ReprTrainer};
+use irgail_learn::repr::{DataInfo, ReprConfig, ReprTrainer};
 use irgail_robots::Family;
 use std::io::Write;
 use std::path::PathBuf;
@@ -37,7 +37,8 @@ pub struct TrainReprArgs {
     pub quiet: bool,
 }
 
-fn config(sets: &[String]) -> Result<ReprConfig> {
+/// Representation settings from `field=value` overrides.
+pub fn config(sets: &[String]) -> Result<ReprConfig> {
     let cfg: ReprConfig =
         crate::overrides::apply(&ReprConfig::default(), sets, "--set", "representation")?;
     cfg.validate()?;
@@ -61,7 +62,20 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
         );
     }
     std::fs::create_dir_all(&args.out)?;
-    let mut tr = ReprTrainer::new(cfg.clone(), &data, args.seed, &Device::Cpu)?;
+    let info = DataInfo {
+        c_bounds: Some((
+            family.params().iter().map(|p| p.low).collect(),
+            family.params().iter().map(|p| p.high).collect(),
+        )),
+        random_robot: Some(
+            header
+                .robots
+                .iter()
+                .map(|r| r.policy_kind == "random")
+                .collect(),
+        ),
+    };
+    let mut tr = ReprTrainer::with_info(cfg.clone(), &data, &info, args.seed, &Device::Cpu)?;
     let log_path = args.out.join("losses.csv");
     let run = serde_json::json!({ "data": path.display().to_string(), "family": family.name(), "obs_mode": header.obs_mode, "seed": args.seed, "code_version": code_version() });
     if args.out.join("checkpoint.json").exists() {

@@ -215,12 +215,17 @@ impl Discriminator {
         Ok(self.head.forward(&h)?.flatten_all()?.to_vec1::<f32>()?)
     }
 
-    /// Rewards −log(1 − D) = softplus(logit) of feature rows.
+    /// Rewards of feature rows: −log(1 − D) = softplus(logit), or the logit itself
+    /// (`cfg.reward`).
     pub fn rewards(&self, rows: &[f32]) -> Result<Vec<f64>> {
+        let reward = self.state.cfg.reward;
         Ok(self
             .logits(rows)?
             .into_iter()
-            .map(|l| softplus_f64(l as f64))
+            .map(|l| match reward {
+                super::RewardKind::Gail => softplus_f64(l as f64),
+                super::RewardKind::Logit => l as f64,
+            })
             .collect())
     }
 

@@ -31,6 +31,21 @@ pub struct DiscConfig {
     /// TPIL: the gradient reversal layer's scale (choice: 1; with `domain_weight` 0.2 the
     /// features receive −0.2 × the domain gradient, the TPIL paper's λ).
     pub grl_scale: f64,
+    /// The imitation reward computed from D. Missing in a saved run: `gail`.
+    #[serde(default)]
+    pub reward: RewardKind,
+}
+
+/// The learner's reward from the discriminator's logit l = log D − log(1 − D).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardKind {
+    /// −log(1 − D) = softplus(l) (the paper's and GAIL's): positive on every step, so on a robot
+    /// that can fall it also pays for staying alive.
+    #[default]
+    Gail,
+    /// log D − log(1 − D) = l: no sign of its own, so no bonus for surviving.
+    Logit,
 }
 
 impl Default for DiscConfig {
@@ -43,6 +58,7 @@ impl Default for DiscConfig {
             normalize_inputs: true,
             domain_weight: 0.2,
             grl_scale: 1.0,
+            reward: RewardKind::Gail,
         }
     }
 }

@@ -85,6 +85,20 @@ impl Posterior {
         self.z.len() / self.dim
     }
 
+    /// The posterior means, `[B, dim]`.
+    pub(crate) fn means(&self) -> Vec<f32> {
+        leading_columns(self.trace.output(), self.rows(), self.dim)
+    }
+
+    /// The means when `means`, else the sample.
+    pub(crate) fn code(&self, means: bool) -> Vec<f32> {
+        if means {
+            self.means()
+        } else {
+            self.z.clone()
+        }
+    }
+
     /// KL(q ‖ N(0, I)) averaged over rows: ½Σ(μ² + σ² − 1 − log σ²).
     pub(crate) fn kl(&self) -> f64 {
         let d = self.dim;
@@ -98,13 +112,15 @@ impl Posterior {
         total / self.rows() as f64
     }
 
-    /// Back-propagates `dz` (∂loss/∂z) plus `kl_weight`·∂KL into the encoder's parameter
-    /// gradients: ∂z/∂μ = 1, ∂z/∂logvar = ½σε (zero where the clamp is active);
-    /// ∂KL/∂μ = μ/B, ∂KL/∂logvar = ½(σ² − 1)/B.
+    /// Back-propagates `dz` (∂loss/∂z), `dmu` (a loss's gradient on the means themselves, where
+    /// one reads them) and `kl_weight`·∂KL into the encoder's parameter gradients: ∂z/∂μ = 1,
+    /// ∂z/∂logvar = ½σε (zero where the clamp is active); ∂KL/∂μ = μ/B,
+    /// ∂KL/∂logvar = ½(σ² − 1)/B.
     pub(crate) fn backward(
         &self,
         enc: &Mlp,
         dz: &[f32],
+        dmu: Option<&[f32]>,
         kl_weight: f32,
         grads: &mut GradStore,
     ) -> Result<()> {
@@ -115,7 +131,7 @@ impl Posterior {
         for (i, (row, drow)) in out.chunks(2 * d).zip(dout.chunks_mut(2 * d)).enumerate() {
             for j in 0..d {
                 let (g, m, raw) = (dz[i * d + j], row[j], row[d + j]);
-                drow[j] = g + k * m;
+                drow[j] = g + k * m + dmu.map_or(0.0, |mu| mu[i * d + j]);
                 if raw > -10.0 && raw < 10.0 {
                     let sigma = (raw * 0.5).exp();
                     drow[d + j] =

@@ -58,6 +58,69 @@ pub struct ReprConfig {
     pub mi_gradient: bool,
     /// Fraction of each robot's transitions held out for the invariance report (choice: 0.1).
     pub holdout_fraction: f64,
+    /// How c is scaled before it enters the networks. Missing in a checkpoint: `batch` (what
+    /// every representation before this setting used).
+    #[serde(default = "CScaling::paper")]
+    pub c_scaling: CScaling,
+    /// Which rows the disentangle term (and MINE's T steps) sees. Missing in a checkpoint: `all`.
+    #[serde(default = "MineRows::paper")]
+    pub mine_rows: MineRows,
+    /// What of the posterior MINE measures. Missing in a checkpoint: `sample`.
+    #[serde(default = "MineInput::paper")]
+    pub mine_input: MineInput,
+}
+
+/// How the configuration c is scaled for the networks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CScaling {
+    /// z-scored with the training set's statistics (robots in B): the paper's and the
+    /// authors' (whose code feeds raw factors) scale is B's, so a target outside B lands several
+    /// standard deviations out.
+    Batch,
+    /// Mapped to the family's configuration space, its lower bound to 0 and its upper bound to
+    /// 1 in every dimension (needs the family's bounds: [`super::ReprTrainer::with_info`]).
+    Space,
+}
+
+impl CScaling {
+    fn paper() -> Self {
+        CScaling::Batch
+    }
+}
+
+/// The rows the disentangle term is estimated on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MineRows {
+    /// Every training robot's rows (the paper: random rollouts and expert rollouts alike).
+    All,
+    /// Only random-policy robots' rows. The expert rollouts' c never occurs with random
+    /// behaviour, so on every row I(z; c) also measures "expert vs random behaviour", and
+    /// minimising it pushes expert codes towards random ones.
+    Random,
+}
+
+impl MineRows {
+    fn paper() -> Self {
+        MineRows::All
+    }
+}
+
+/// What of the encoders' posteriors MINE measures (and the disentangle gradient moves).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MineInput {
+    /// Reparameterised samples (the paper): the means may still carry c under the noise.
+    Sample,
+    /// The posterior means: makes the means themselves invariant.
+    Mean,
+}
+
+impl MineInput {
+    fn paper() -> Self {
+        MineInput::Sample
+    }
 }
 
 impl Default for ReprConfig {
@@ -84,6 +147,9 @@ impl Default for ReprConfig {
             mine_bound: MineBound::DonskerVaradhan,
             mi_gradient: true,
             holdout_fraction: 0.1,
+            c_scaling: CScaling::Batch,
+            mine_rows: MineRows::All,
+            mine_input: MineInput::Sample,
         }
     }
 }

@@ -10,4 +10,4 @@ pub mod train;
 
 pub use config::ReprConfig;
 pub use model::ReprModel;
-pub use train::{ReprLosses, ReprTrainer};
+pub use train::{DataInfo, ReprLosses, ReprTrainer};

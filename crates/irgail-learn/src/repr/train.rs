@@ -10,7 +10,7 @@
 //! as in the authors' code); (2) `mine_steps` steps of T_s and T_a maximising their bounds on
 //! fresh small stratified batches, with the encoders frozen (their samples detached).
 use super::by_hand::{reconstruction, Coupling, Posterior};
-use super::config::{ReprConfig, MINE_ACTIVATION};
+use super::config::{CScaling, MineInput, MineRows, ReprConfig, MINE_ACTIVATION};
 use super::mine::{Mine, MineSpec, MineTerms};
 use super::model::{ReprModel, Standardizer};
 use crate::adam::Adam;
@@ -79,6 +79,8 @@ pub struct ReprData {
     pub c: Vec<f32>,
     /// Row indices of each robot.
     pub by_robot: Vec<Vec<usize>>,
+    /// The dataset's robot id of each entry of `by_robot`.
+    pub robot_ids: Vec<u32>,
     /// (obs, act, cfg) dimensions.
     pub dims: (usize, usize, usize),
 }
@@ -101,6 +103,9 @@ impl ReprData {
         for (k, &i) in rows.iter().enumerate() {
             by_robot[t.robot[i] as usize].push(k);
         }
+        let robot_ids = (0..robots as u32)
+            .filter(|&r| !by_robot[r as usize].is_empty())
+            .collect();
         by_robot.retain(|r| !r.is_empty());
         Self {
             s: norm.0.apply(&pick(&t.s, od)),
@@ -108,6 +113,7 @@ impl ReprData {
             s_next: norm.0.apply(&pick(&t.s_next, od)),
             c: norm.2.apply(&pick(&t.c, cd)),
             by_robot,
+            robot_ids,
             dims: (od, ad, cd),
         }
     }
@@ -138,9 +144,22 @@ impl ReprData {
 
     /// `per` rows from every robot, with replacement.
     pub fn stratified(&self, per: usize, rng: &mut impl Rng) -> Vec<usize> {
+        self.stratified_among(per, None, rng)
+    }
+
+    /// `per` rows from every robot whose entry of `among` (indexed like `by_robot`) is true,
+    /// or from every robot when `among` is `None`; with replacement, in robot order.
+    pub fn stratified_among(
+        &self,
+        per: usize,
+        among: Option<&[bool]>,
+        rng: &mut impl Rng,
+    ) -> Vec<usize> {
         self.by_robot
             .iter()
-            .flat_map(|rows| {
+            .enumerate()
+            .filter(|(k, _)| among.is_none_or(|m| m[*k]))
+            .flat_map(|(_, rows)| {
                 (0..per)
                     .map(|_| rows[rng.random_range(0..rows.len())])
                     .collect::<Vec<_>>()
@@ -187,6 +206,17 @@ pub(crate) fn named_vars(v: &VarMap) -> Vec<(String, candle_core::Var)> {
         .collect()
 }
 
+/// What the trainer knows of a dataset beyond its rows (from the dataset's header).
+#[derive(Debug, Clone, Default)]
+pub struct DataInfo {
+    /// The family's configuration space, lower and upper bound of each factor (needed by
+    /// `c_scaling = space`).
+    pub c_bounds: Option<(Vec<f64>, Vec<f64>)>,
+    /// Per robot id of the dataset: whether its rows come from a random policy (needed by
+    /// `mine_rows = random`).
+    pub random_robot: Option<Vec<bool>>,
+}
+
 /// The representation module with its MINE networks, optimisers and data.
 pub struct ReprTrainer {
     /// The networks being trained.
@@ -205,6 +235,8 @@ pub struct ReprTrainer {
     pub train: ReprData,
     /// Held-out rows, standardised.
     pub holdout: ReprData,
+    /// Which robots of `train.by_robot` the disentangle term sees (`None`: all).
+    pub mine_robots: Option<Vec<bool>>,
     /// Threads for the steps' two halves (1 or 2; results are the same either way). Default:
     /// 2 where the machine has two cores or more.
     pub threads: usize,
@@ -214,18 +246,34 @@ pub struct ReprTrainer {
 }
 
 impl ReprTrainer {
-    /// A trainer on dataset `t` (at least two robots), seeded.
+    /// A trainer on dataset `t` (at least two robots), seeded, for settings that need nothing
+    /// beyond the rows (`c_scaling = batch`, `mine_rows = all`).
     pub fn new(cfg: ReprConfig, t: &Transitions, seed: u64, dev: &Device) -> Result<Self> {
+        Self::with_info(cfg, t, &DataInfo::default(), seed, dev)
+    }
+
+    /// A trainer on dataset `t` (at least two robots) described by `info`, seeded.
+    pub fn with_info(
+        cfg: ReprConfig,
+        t: &Transitions,
+        info: &DataInfo,
+        seed: u64,
+        dev: &Device,
+    ) -> Result<Self> {
         cfg.validate()?;
         if t.is_empty() {
             return Err(LearnError::config("dataset", "empty", "needs transitions"));
         }
         let (train_rows, held_rows) = split_holdout(t, cfg.holdout_fraction);
         let pick = |v: &[f32], w: usize| gather(v, w, &train_rows);
+        let c_norm = match cfg.c_scaling {
+            CScaling::Batch => Standardizer::fit(&pick(&t.c, t.cfg_dim), t.cfg_dim),
+            CScaling::Space => space_scaling(info, t.cfg_dim)?,
+        };
         let norm = (
             Standardizer::fit(&pick(&t.s, t.obs_dim), t.obs_dim),
             Standardizer::fit(&pick(&t.a, t.act_dim), t.act_dim),
-            Standardizer::fit(&pick(&t.c, t.cfg_dim), t.cfg_dim),
+            c_norm,
         );
         let train = ReprData::new(t, &train_rows, &norm);
         if train.by_robot.len() < 2 {
@@ -236,6 +284,7 @@ impl ReprTrainer {
             ));
         }
         let holdout = ReprData::new(t, &held_rows, &norm);
+        let mine_robots = mine_robots(cfg.mine_rows, info, &train)?;
         let mut rng = Pcg32::seed_from_u64(seed);
         let dims = (t.obs_dim, t.act_dim, t.cfg_dim);
         let model = ReprModel::new(cfg.clone(), dims, norm, &mut rng, dev)?;
@@ -261,6 +310,7 @@ impl ReprTrainer {
             rng,
             train,
             holdout,
+            mine_robots,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get().min(2)),
             pool: None,
         })
@@ -419,11 +469,14 @@ impl ReprTrainer {
         let (b, c) = (rows.len(), &c[..]);
         let m = &self.model;
         let l_rec = cfg.lambda_recon;
+        let positions = self.mine_positions(cfg.batch_per_robot);
         let reg = |mine| Regularisers {
             mine,
             lambda_kl: cfg.lambda_kl,
             lambda_mi: cfg.lambda_disent,
             mi_gradient: cfg.mi_gradient,
+            on_means: cfg.mine_input == MineInput::Mean,
+            rows: positions.as_deref(),
         };
         let (reg_s, reg_a) = (reg(&mut self.mine_s), reg(&mut self.mine_a));
         let (st, act) = (
@@ -481,20 +534,37 @@ impl ReprTrainer {
         let sq = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
             Ok((x.sub(y)?.sqr()?.sum(1)?.mean_all()? * 0.5)?)
         };
-        let mi_input = |z: &Tensor| {
-            if cfg.mi_gradient {
-                z.clone()
-            } else {
-                z.detach()
+        let positions = self.mine_positions(cfg.batch_per_robot);
+        let mi_rows = |x: &Tensor| -> Result<Tensor> {
+            match &positions {
+                None => Ok(x.clone()),
+                Some(p) => {
+                    let idx: Vec<u32> = p.iter().map(|&i| i as u32).collect();
+                    Ok(x.contiguous()?
+                        .index_select(&Tensor::from_vec(idx, p.len(), &dev)?, 0)?)
+                }
             }
         };
+        // What MINE measures of a posterior: its sample or its mean, on the MINE rows.
+        let mi_input = |z: &Tensor, mean: &Tensor| -> Result<Tensor> {
+            let code = if cfg.mine_input == MineInput::Mean {
+                mean
+            } else {
+                z
+            };
+            let code = mi_rows(code)?;
+            Ok(if cfg.mi_gradient { code } else { code.detach() })
+        };
+        let c_mi = mi_rows(&c)?;
         // s: Φ_s, Γ_s, KL_s, I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a, I(z_a; c).
         let mut rng = Pcg32::seed_from_u64(seeds[0]);
         let g = m.encode_state(&s, &c)?;
         let z_s = g.sample(&mut rng)?;
         let rec_s = sq(&m.decode_state(&z_s, &c)?, &s)?;
         let kl_s = g.kl_to_standard_normal()?.mean_all()?;
-        let mi_s = self.mine_s.eval(&mi_input(&z_s), &c, &mut rng, false)?;
+        let mi_s = self
+            .mine_s
+            .eval(&mi_input(&z_s, &g.mean)?, &c_mi, &mut rng, false)?;
         let mut rng = Pcg32::seed_from_u64(seeds[1]);
         let z_s2 = m.encode_state(&s2, &c)?.sample(&mut rng)?;
         let rec_s2 = sq(&m.decode_state(&z_s2, &c)?, &s2)?;
@@ -503,7 +573,9 @@ impl ReprTrainer {
         let z_a = g.sample(&mut rng)?;
         let rec_a = sq(&m.decode_action(&z_a, &c)?, &a)?;
         let kl_a = g.kl_to_standard_normal()?.mean_all()?;
-        let mi_a = self.mine_a.eval(&mi_input(&z_a), &c, &mut rng, false)?;
+        let mi_a = self
+            .mine_a
+            .eval(&mi_input(&z_a, &g.mean)?, &c_mi, &mut rng, false)?;
         let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
         let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
             + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?
@@ -544,12 +616,17 @@ impl ReprTrainer {
         if steps == 0 {
             return Ok(());
         }
+        let among = self.mine_robots.as_deref();
         let rows: Vec<usize> = (0..steps)
             .flat_map(|_| {
-                self.train
-                    .stratified(self.model.cfg.mine_batch_per_robot, &mut self.rng)
+                self.train.stratified_among(
+                    self.model.cfg.mine_batch_per_robot,
+                    among,
+                    &mut self.rng,
+                )
             })
             .collect();
+        let on_means = self.model.cfg.mine_input == MineInput::Mean;
         let (s, a, _, c) = self.train.rows(&rows);
         let seeds: [u64; 2] = [self.rng.random(), self.rng.random()];
         let (model, n, c) = (&self.model, rows.len(), &c[..]);
@@ -569,19 +646,84 @@ impl ReprTrainer {
         let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
         let state_half = move || -> Result<()> {
             let mut rng = Pcg32::seed_from_u64(seeds[0]);
-            let z = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?.z;
+            let z = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?.code(on_means);
             ascend(mine_s, opt_ts, &z, zs, &mut rng)
         };
         let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
         let action_half = move || -> Result<()> {
             let mut rng = Pcg32::seed_from_u64(seeds[1]);
-            let z = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?.z;
+            let z = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?.code(on_means);
             ascend(mine_a, opt_ta, &z, za, &mut rng)
         };
         let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
         both(pool, state_half, action_half)?;
         Ok(())
     }
+}
+
+impl ReprTrainer {
+    /// The positions, in a main-step batch of `per` rows from every robot, of the rows the
+    /// disentangle term sees (`None`: every row).
+    fn mine_positions(&self, per: usize) -> Option<Vec<usize>> {
+        let mask = self.mine_robots.as_ref()?;
+        Some(
+            mask.iter()
+                .enumerate()
+                .filter(|(_, &m)| m)
+                .flat_map(|(k, _)| k * per..(k + 1) * per)
+                .collect(),
+        )
+    }
+}
+
+/// `c_scaling = space`: c's lower bounds map to 0 and its upper bounds to 1.
+fn space_scaling(info: &DataInfo, cfg_dim: usize) -> Result<Standardizer> {
+    let (lo, hi) = info.c_bounds.as_ref().ok_or_else(|| {
+        LearnError::config(
+            "c_scaling",
+            "space",
+            "needs the family's configuration space (the dataset's header names the family)",
+        )
+    })?;
+    if lo.len() != cfg_dim || hi.len() != cfg_dim || lo.iter().zip(hi).any(|(l, h)| !(h > l)) {
+        return Err(LearnError::config(
+            "configuration space",
+            format!("{lo:?} to {hi:?}"),
+            format!("{cfg_dim} factors, each upper bound above its lower bound"),
+        ));
+    }
+    Ok(Standardizer {
+        mean: lo.iter().map(|&l| l as f32).collect(),
+        std: lo.iter().zip(hi).map(|(l, h)| (h - l) as f32).collect(),
+    })
+}
+
+/// `mine_rows`: which entries of `train.by_robot` the disentangle term sees (`None`: all).
+fn mine_robots(rows: MineRows, info: &DataInfo, train: &ReprData) -> Result<Option<Vec<bool>>> {
+    if rows == MineRows::All {
+        return Ok(None);
+    }
+    let random = info.random_robot.as_ref().ok_or_else(|| {
+        LearnError::config(
+            "mine_rows",
+            "random",
+            "needs to know which robots are random-policy rollouts (the dataset's header)",
+        )
+    })?;
+    let mask: Vec<bool> = train
+        .robot_ids
+        .iter()
+        .map(|&r| random.get(r as usize).copied().unwrap_or(false))
+        .collect();
+    let n = mask.iter().filter(|&&m| m).count();
+    if n < 2 {
+        return Err(LearnError::config(
+            "mine_rows",
+            format!("random ({n} random-policy robot(s) in the data)"),
+            "at least two random-policy robots, or mine_rows = all",
+        ));
+    }
+    Ok(Some(mask))
 }
 
 /// Runs `first` and `second`: on the pool's worker and the calling thread when there is a
@@ -630,6 +772,8 @@ fn both<A: Send, B: Send>(
 struct HandBranch {
     post: Posterior,
     dz: Vec<f32>,
+    /// ∂loss/∂μ beyond what reaches μ through z (MINE on the means).
+    dmu: Option<Vec<f32>>,
     grads: GradStore,
     value: f64,
     rec: f64,
@@ -646,6 +790,10 @@ struct Regularisers<'a> {
     lambda_kl: f64,
     lambda_mi: f64,
     mi_gradient: bool,
+    /// MINE measures the posterior means (else the samples).
+    on_means: bool,
+    /// The batch positions MINE sees (`None`: all).
+    rows: Option<&'a [usize]>,
 }
 
 impl HandBranch {
@@ -665,15 +813,37 @@ impl HandBranch {
         let mut grads = GradStore::default();
         let (rec, mut dz) = reconstruction(dec, (&post.z, c), x, b, rec_weight as f32, &mut grads)?;
         let mut value = rec_weight * rec;
-        let (mut kl_weight, mut terms) = (0.0, None);
+        let (mut kl_weight, mut terms, mut dmu) = (0.0, None, None);
         if let Some(r) = reg {
             let kl = post.kl();
+            let code = post.code(r.on_means);
+            let all: Vec<usize>;
+            let rows = match r.rows {
+                Some(p) => p,
+                None => {
+                    all = (0..b).collect();
+                    &all
+                }
+            };
+            let cd = c.len() / b;
+            let (zm, cm) = (gather(&code, dim, rows), gather(c, cd, rows));
             let mi = r
                 .mine
-                .descent_terms(&post.z, c, b, &mut rng, r.mi_gradient)?;
+                .descent_terms(&zm, &cm, rows.len(), &mut rng, r.mi_gradient)?;
             if let Some(d) = &mi.dz {
                 let l = r.lambda_mi as f32;
-                dz.iter_mut().zip(d).for_each(|(g, d)| *g += l * d);
+                let target = if r.on_means {
+                    dmu.insert(vec![0.0f32; b * dim])
+                } else {
+                    &mut dz
+                };
+                for (k, &i) in rows.iter().enumerate() {
+                    let (t, d) = (
+                        &mut target[i * dim..(i + 1) * dim],
+                        &d[k * dim..(k + 1) * dim],
+                    );
+                    t.iter_mut().zip(d).for_each(|(g, d)| *g += l * d);
+                }
             }
             value += r.lambda_kl * kl + r.lambda_mi * mi.surrogate;
             kl_weight = r.lambda_kl as f32;
@@ -682,6 +852,7 @@ impl HandBranch {
         Ok(Self {
             post,
             dz,
+            dmu,
             grads,
             value,
             rec,
@@ -694,8 +865,13 @@ impl HandBranch {
     /// KL term's gradient where the branch has one).
     fn finish(&mut self, enc: &Mlp, dz: &[f32]) -> Result<()> {
         self.dz.iter_mut().zip(dz).for_each(|(g, d)| *g += d);
-        self.post
-            .backward(enc, &self.dz, self.kl_weight, &mut self.grads)
+        self.post.backward(
+            enc,
+            &self.dz,
+            self.dmu.as_deref(),
+            self.kl_weight,
+            &mut self.grads,
+        )
     }
 
     fn regularisers(&self) -> (f64, &MineTerms) {
@@ -710,9 +886,14 @@ mod tests {
 
     /// Two robots whose states are a shifted copy of each other, for short trainer runs.
     fn two_robots() -> Transitions {
+        robots(2)
+    }
+
+    /// `n` robots (c = 0, 1, …) whose states are shifted copies of each other.
+    fn robots(n: u32) -> Transitions {
         let mut t = Transitions::new(2, 1, 1);
         let mut rng = Pcg32::seed_from_u64(3);
-        for r in 0..2u32 {
+        for r in 0..n {
             for k in 0..200 {
                 let s = [
                     rng.random_range(-1.0..1.0) + r as f64,
@@ -748,24 +929,45 @@ mod tests {
             .collect()
     }
 
+    /// Three robots, the last an expert: what `mine_rows = random` and `c_scaling = space` need.
+    fn three_robots_info() -> DataInfo {
+        DataInfo {
+            c_bounds: Some((vec![-1.0], vec![3.0])),
+            random_robot: Some(vec![true, true, false]),
+        }
+    }
+
     /// The hand-computed main step (three branches + the coupling term, Adam summing four
     /// stores) gives the loss and the gradient of the whole loss built as one candle graph,
-    /// with and without the MI gradient, on one thread and on two, and without L_dyn.
+    /// with and without the MI gradient, on one thread and on two, without L_dyn, with MINE
+    /// on the random robots' rows only, on the means, and with c scaled to its space.
     #[test]
     fn the_hand_step_is_the_graph_step() {
-        for (mi_gradient, threads, lambda_dyn) in [
-            (true, 1, 5.0),
-            (true, 2, 5.0),
-            (false, 2, 5.0),
-            (true, 2, 0.0),
+        let (all, rand) = (MineRows::All, MineRows::Random);
+        let (sample, mean) = (MineInput::Sample, MineInput::Mean);
+        for (mi_gradient, threads, lambda_dyn, mine_rows, mine_input, c_scaling) in [
+            (true, 1, 5.0, all, sample, CScaling::Batch),
+            (true, 2, 5.0, all, sample, CScaling::Batch),
+            (false, 2, 5.0, all, sample, CScaling::Batch),
+            (true, 2, 0.0, all, sample, CScaling::Batch),
+            (true, 2, 5.0, rand, sample, CScaling::Batch),
+            (true, 1, 5.0, all, mean, CScaling::Space),
+            (true, 2, 5.0, rand, mean, CScaling::Space),
         ] {
             let cfg = ReprConfig {
                 mi_gradient,
                 lambda_dyn,
+                mine_rows,
+                mine_input,
+                c_scaling,
                 ..ReprConfig::default()
             };
-            let mut hand = ReprTrainer::new(cfg.clone(), &two_robots(), 4, &Device::Cpu).unwrap();
-            let mut graph = ReprTrainer::new(cfg, &two_robots(), 4, &Device::Cpu).unwrap();
+            let (data, info) = (robots(3), three_robots_info());
+            let new = |cfg: ReprConfig| {
+                ReprTrainer::with_info(cfg, &data, &info, 4, &Device::Cpu).unwrap()
+            };
+            let mut hand = new(cfg.clone());
+            let mut graph = new(cfg);
             hand.threads = threads;
             for _ in 0..3 {
                 // A few ordinary steps first, so that T and F are not at their initial values.
@@ -799,9 +1001,83 @@ mod tests {
             }
             assert!(
                 worst < 1e-4,
-                "mi_gradient {mi_gradient}, λ2 {lambda_dyn}: worst relative gap {worst}"
+                "mi_gradient {mi_gradient}, λ2 {lambda_dyn}, {mine_rows:?}, {mine_input:?}: worst relative gap {worst}"
             );
         }
+    }
+
+    /// With `mine_rows = random` every MINE batch (the T steps' and the main step's rows) is
+    /// drawn from the random-policy robots only; with `all` from every robot.
+    #[test]
+    fn mine_batches_hold_only_random_policy_rows_when_asked() {
+        let (data, info) = (robots(3), three_robots_info());
+        let cfg = ReprConfig {
+            mine_rows: MineRows::Random,
+            ..ReprConfig::default()
+        };
+        let mut tr = ReprTrainer::with_info(cfg, &data, &info, 2, &Device::Cpu).unwrap();
+        assert_eq!(tr.mine_robots, Some(vec![true, true, false]));
+        let mask = tr.mine_robots.clone();
+        let rows = tr.train.stratified_among(24, mask.as_deref(), &mut tr.rng);
+        assert_eq!(rows.len(), 48);
+        let expert_rows = &tr.train.by_robot[2];
+        assert!(rows.iter().all(|r| !expert_rows.contains(r)));
+        assert!(rows.iter().any(|r| tr.train.by_robot[0].contains(r)));
+        assert!(rows.iter().any(|r| tr.train.by_robot[1].contains(r)));
+        // The main step's batch: 24 rows per robot in robot order; MINE sees the first 48.
+        assert_eq!(tr.mine_positions(24), Some((0..48).collect()));
+        let all = ReprTrainer::with_info(ReprConfig::default(), &data, &info, 2, &Device::Cpu);
+        assert_eq!(all.unwrap().mine_positions(24), None);
+        // Without the header's policy kinds, or with one random robot, it is an error.
+        let err = ReprTrainer::new(
+            ReprConfig {
+                mine_rows: MineRows::Random,
+                ..ReprConfig::default()
+            },
+            &data,
+            2,
+            &Device::Cpu,
+        )
+        .err()
+        .unwrap();
+        assert!(err.to_string().contains("mine_rows"), "{err}");
+        let one = DataInfo {
+            random_robot: Some(vec![true, false, false]),
+            ..three_robots_info()
+        };
+        let cfg = ReprConfig {
+            mine_rows: MineRows::Random,
+            ..ReprConfig::default()
+        };
+        let err = ReprTrainer::with_info(cfg, &data, &one, 2, &Device::Cpu)
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("1 random-policy robot"), "{err}");
+    }
+
+    /// `c_scaling = space` maps the space's corners to 0 and 1 (and B's statistics play no
+    /// part); `batch` z-scores with the training rows' mean and deviation.
+    #[test]
+    fn space_scaling_maps_the_corners_to_0_and_1() {
+        let (data, info) = (robots(3), three_robots_info());
+        let cfg = ReprConfig {
+            c_scaling: CScaling::Space,
+            ..ReprConfig::default()
+        };
+        let tr = ReprTrainer::with_info(cfg.clone(), &data, &info, 2, &Device::Cpu).unwrap();
+        assert_eq!(
+            tr.model.norm.2.apply(&[-1.0, 3.0, 1.0]),
+            vec![0.0, 1.0, 0.5]
+        );
+        let batch = ReprTrainer::with_info(ReprConfig::default(), &data, &info, 2, &Device::Cpu);
+        // c = 0, 1, 2 in equal numbers: mean 1, deviation sqrt(2/3).
+        let z = batch.unwrap().model.norm.2.apply(&[1.0, 2.0]);
+        assert!(
+            z[0].abs() < 1e-5 && (z[1] - 1.5f32.sqrt()).abs() < 1e-4,
+            "{z:?}"
+        );
+        let err = ReprTrainer::new(cfg, &data, 2, &Device::Cpu).err().unwrap();
+        assert!(err.to_string().contains("c_scaling"), "{err}");
     }
 
     #[test]

@@ -3,20 +3,28 @@
 //! Stages, each cached on disk under `--out` and skipped when its output exists (a killed
 //! experiment started again resumes where it stopped; the stage that was running resumes from
 //! its own checkpoint):
-//! 1. `experiment.json`: the plan (budget numbers), expert robots and targets (sampled from the
-//!    ball B with fixed seeds: experts 7000, interpolation targets 7001, extrapolation 7002);
+//! 1. `experiment.json`: the plan (budget numbers), the settings (`--protocol`, `--set`), expert
+//!    robots and targets (sampled with fixed seeds: experts 7000 in B, interpolation targets
+//!    7001 in B, extrapolation targets 7002 outside B and spread over directions; or named with
+//!    `--targets`);
 //! 2. `experts/expert_<i>/`: PPO experts on the true reward (`train-expert`, seeds 100 + i);
-//! 3. `data/`: demonstrations, representation data and TPIL negatives (`collect`, seed 0);
-//! 4. `repr/{full,no_dyn,no_mi_grad}/`: the representation module and its two ablations
-//!    (`train-repr`, seed 0);
-//! 5. `reference.json`: R_expert (mean demonstration return of the experts on their own robots)
-//!    and R_random of each target (uniform random actions, 20 episodes);
-//! 6. `runs/<mode>_<t>/<variant>/seed_<s>/`: every variant on every target with every seed
+//! 3. `references/<mode>_<t>/`: a PPO expert on each target robot with the true reward, the
+//!    experts' budget and preset (seed 300 + k): the per-target reference score;
+//! 4. `data/`: demonstrations, representation data and TPIL negatives (`collect`, seed 0);
+//! 5. `repr/{full,no_dyn,no_mi_grad}/seed_<s>/`: the representation module and its two
+//!    ablations (`train-repr`, seed s: the representation's seed goes with the imitation seed,
+//!    so the spread over seeds includes the representation's);
+//! 6. `reference.json`: R_expert (mean demonstration return of the experts on their own robots),
+//!    each target's expert return (deterministic, like the learners) and R_random of each
+//!    target (uniform random actions, 20 episodes);
+//! 7. `runs/<mode>_<t>/<variant>/seed_<s>/`: every variant on every target with every seed
 //!    (`imitate`), seeds 1..=K;
-//! 7. `results.json` and `table.md`: normalised returns (R − R_random)/(R_expert − R_random),
-//!    mean ± std over seeds and targets.
+//! 8. `results.json` and `table.md`: normalised returns (R − R_random)/(R_ref − R_random), with
+//!    R_ref the target's own expert and, as in the paper, the pooled demonstrations; mean ± std
+//!    over seeds and targets.
 pub mod budget;
 pub mod results;
+pub mod settings;
 
 use crate::collect::{self, CollectArgs};
 use crate::imitate::{self, ImitateArgs, Method};
@@ -30,6 +38,7 @@ use irgail_robots::sampling::Ball;
 use irgail_robots::{Family, ObsMode, RobotConfig, RobotEnv};
 use results::{Reference, Results, RunRecord};
 use serde::{Deserialize, Serialize};
+use settings::{Protocol, Settings};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -51,9 +60,21 @@ pub struct ExperimentArgs {
     /// Output directory (default runs/experiment/<robot>_<obs>_<budget>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// PPO overrides for experts and learners, `field=value` (e.g. env_threads=1).
+    /// Settings, `[data.|repr.|disc.|ppo.]field=value` (repeatable; no prefix: PPO, experts and
+    /// learners), applied after the protocol's: e.g. env_threads=1, repr.mine_rows=all,
+    /// disc.reward=logit, data.random_region=ball.
     #[arg(long = "set")]
     pub sets: Vec<String>,
+    /// The method settings to start from: ours (the best measured) or the paper's.
+    #[arg(long, default_value = "ours")]
+    pub protocol: Protocol,
+    /// Evaluate on exactly these robots: `int:k=v,...;ext:k=v,...` (or `@FILE`), checked
+    /// against the configuration space and against B.
+    #[arg(long)]
+    pub targets: Option<String>,
+    /// Run only these algorithms (comma separated; default all five).
+    #[arg(long, value_delimiter = ',')]
+    pub variants: Vec<Variant>,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -68,14 +89,18 @@ impl Default for ExperimentArgs {
             seeds: 3,
             out: None,
             sets: Vec::new(),
+            protocol: Protocol::Ours,
+            targets: None,
+            variants: Vec::new(),
             quiet: false,
         }
     }
 }
 
 /// The algorithms of the table: the three methods and IR-GAIL's two ablations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
+#[clap(rename_all = "snake_case")]
 pub enum Variant {
     /// GAIL on raw (s, a).
     Gail,
@@ -125,7 +150,8 @@ impl Variant {
             _ => Method::Irgail,
         }
     }
-    fn repr(self) -> Option<&'static str> {
+    /// The representation it imitates through, by name (`repr/<name>/`).
+    pub fn repr(self) -> Option<&'static str> {
         match self {
             Variant::Irgail => Some("full"),
             Variant::IrgailNoDyn => Some("no_dyn"),
@@ -176,8 +202,12 @@ pub struct Setup {
     pub interpolation: Vec<RobotConfig>,
     /// Extrapolation targets.
     pub extrapolation: Vec<RobotConfig>,
-    /// PPO overrides.
+    /// The `--set` lines as given.
     pub sets: Vec<String>,
+    /// What the protocol and `--set` chose.
+    pub settings: Settings,
+    /// The algorithms run.
+    pub variants: Vec<Variant>,
 }
 
 impl Setup {
@@ -197,18 +227,46 @@ fn setup(args: &ExperimentArgs) -> Result<Setup> {
     if args.seeds == 0 {
         bail!("--seeds 0: at least one seed is needed");
     }
+    let settings = Settings::new(args.protocol, &args.sets)?;
+    let (interpolation, extrapolation) = match &args.targets {
+        Some(spec) => settings::parse_targets(args.robot, &ball, spec)?,
+        None => (
+            ball.sample_inside(args.robot, plan.targets_per_mode, 7001)?,
+            ball.sample_outside_spread(args.robot, plan.targets_per_mode, 7002)?,
+        ),
+    };
+    let variants = if args.variants.is_empty() {
+        Variant::ALL.to_vec()
+    } else {
+        Variant::ALL
+            .into_iter()
+            .filter(|v| args.variants.contains(v))
+            .collect()
+    };
     Ok(Setup {
         family: args.robot,
         obs: args.obs,
         budget: args.budget,
         seeds: args.seeds,
         experts: ball.sample_inside(args.robot, plan.experts, 7000)?,
-        interpolation: ball.sample_inside(args.robot, plan.targets_per_mode, 7001)?,
-        extrapolation: ball.sample_outside(args.robot, plan.targets_per_mode, 7002)?,
+        interpolation,
+        extrapolation,
         plan,
         ball,
         sets: args.sets.clone(),
+        settings,
+        variants,
     })
+}
+
+/// The directory of representation `name` trained with seed `seed`.
+pub fn repr_dir(out: &Path, name: &str, seed: u64) -> PathBuf {
+    out.join("repr").join(name).join(format!("seed_{seed}"))
+}
+
+/// The directory of the reference expert of target `t` of `mode`.
+pub fn reference_dir(out: &Path, mode: Mode, t: usize) -> PathBuf {
+    out.join("references").join(format!("{}_{t}", mode.key()))
 }
 
 /// The default output directory of an experiment.
@@ -241,20 +299,23 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
             .with_context(|| format!("{} is not an experiment setup", setup_path.display()))?;
         if saved != s {
             bail!(
-                "{} holds a different experiment ({} {} budget {} with {} seeds); use another --out or the same options",
+                "{} holds a different experiment ({} {} budget {} with {} seeds, protocol {}, --set {:?}); use another --out or the same options",
                 out.display(),
                 saved.family,
                 saved.obs,
                 saved.budget,
-                saved.seeds
+                saved.seeds,
+                saved.settings.protocol,
+                saved.sets
             );
         }
     } else {
         write_json(&setup_path, &s)?;
     }
     let p = &s.plan;
-    let n_runs = 2 * p.targets_per_mode * Variant::ALL.len() * s.seeds as usize;
-    let total = p.experts as u64 * p.expert_steps + n_runs as u64 * p.imitation_steps;
+    let n_targets = s.interpolation.len() + s.extrapolation.len();
+    let n_runs = n_targets * s.variants.len() * s.seeds as usize;
+    let total = (p.experts + n_targets) as u64 * p.expert_steps + n_runs as u64 * p.imitation_steps;
     let multi = indicatif::MultiProgress::new();
     if args.quiet {
         multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -278,32 +339,31 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
             .collect();
         for (i, (config, dir)) in s.experts.iter().zip(&expert_dirs).enumerate() {
             say(format!(
-                "stage 1/4: expert {}/{} ({config})",
+                "stage 1/5: expert {}/{} ({config})",
                 i + 1,
                 p.experts
             ));
-            if dir.join("policy.json").exists() {
-                overall.inc(p.expert_steps);
-                continue;
+            expert(&s, config, 100 + i as u64, dir, args.quiet, &overall)?;
+        }
+        // The targets' own experts (the per-target reference).
+        let mut k = 0;
+        for mode in [Mode::Interpolation, Mode::Extrapolation] {
+            for (t, config) in s.targets(mode).iter().enumerate() {
+                say(format!(
+                    "stage 2/5: reference expert on {} target {} ({config})",
+                    mode.key(),
+                    t + 1
+                ));
+                let dir = reference_dir(&out, mode, t);
+                expert(&s, config, 300 + k, &dir, args.quiet, &overall)?;
+                k += 1;
             }
-            let a = TrainExpertArgs {
-                robot: robot_args(config, s.obs),
-                steps: p.expert_steps,
-                seed: 100 + i as u64,
-                out: dir.clone(),
-                preset: p.preset.clone(),
-                ppo_config: None,
-                sets: s.sets.clone(),
-                checkpoint_every: 10,
-                quiet: args.quiet,
-            };
-            train_expert::train(&a, Some(&overall))?;
         }
         // Data.
         let data = out.join("data");
         let files = ["demos", "repr", "negatives"].map(|f| data.join(format!("{f}.safetensors")));
         if !files.iter().all(|f| f.exists()) {
-            say("stage 2/4: collecting demonstrations and representation data".into());
+            say("stage 3/5: collecting demonstrations and representation data".into());
             let a = CollectArgs {
                 robot: s.family,
                 obs: s.obs,
@@ -312,38 +372,32 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
                 trajectories: p.trajectories,
                 random_robots: p.random_robots,
                 random_steps: p.random_steps,
+                space_robots: s.settings.data.space_robot_count(),
                 expert_repr_steps: p.expert_repr_steps,
                 negative_steps: p.negative_steps,
                 seed: 0,
             };
             collect::run(&a)?;
         }
-        // Representations.
-        for (name, extra) in [
-            ("full", vec![]),
-            ("no_dyn", vec!["lambda_dyn=0".to_string()]),
-            ("no_mi_grad", vec!["mi_gradient=false".to_string()]),
-        ] {
-            let dir = out.join("repr").join(name);
-            if dir.join("repr.json").exists() {
-                continue;
+        // Representations: one per seed for each variant that uses one.
+        for seed in 1..=s.seeds {
+            for v in &s.variants {
+                let Some(name) = v.repr() else { continue };
+                let dir = repr_dir(&out, name, seed);
+                if dir.join("repr.json").exists() {
+                    continue;
+                }
+                say(format!("stage 4/5: representation '{name}', seed {seed}"));
+                let a = TrainReprArgs {
+                    data: data.clone(),
+                    out: dir,
+                    sets: repr_sets(&s, name),
+                    seed,
+                    checkpoint_every: 500,
+                    quiet: args.quiet,
+                };
+                train_repr::run(&a)?;
             }
-            say(format!("stage 3/4: representation '{name}'"));
-            let mut sets = vec![
-                format!("steps={}", p.repr_steps),
-                format!("z_state={}", p.latent.0),
-                format!("z_action={}", p.latent.1),
-            ];
-            sets.extend(extra);
-            let a = TrainReprArgs {
-                data: data.clone(),
-                out: dir,
-                sets,
-                seed: 0,
-                checkpoint_every: 500,
-                quiet: args.quiet,
-            };
-            train_repr::run(&a)?;
         }
         // Reference returns (written to reference.json, read back with the runs below).
         reference(&out, &s)?;
@@ -352,10 +406,10 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
         for seed in 1..=s.seeds {
             for mode in [Mode::Interpolation, Mode::Extrapolation] {
                 for (t, target) in s.targets(mode).iter().enumerate() {
-                    for v in Variant::ALL {
+                    for &v in &s.variants {
                         k += 1;
                         say(format!(
-                            "stage 4/4: run {k}/{n_runs}: {} on {} target {} ({target}), seed {seed}",
+                            "stage 5/5: run {k}/{n_runs}: {} on {} target {} ({target}), seed {seed}",
                             v.label(),
                             mode.key(),
                             t + 1
@@ -400,13 +454,13 @@ fn run_args(
         method: v.method(),
         robot: robot_args(&s.targets(mode)[t], s.obs),
         data: out.join("data"),
-        repr: v.repr().map(|r| out.join("repr").join(r)),
+        repr: v.repr().map(|r| repr_dir(out, r, seed)),
         steps: p.imitation_steps,
         seed,
         out: run_dir(out, mode, t, v, seed),
         preset: p.preset.clone(),
-        sets: s.sets.clone(),
-        disc_sets: vec![],
+        sets: s.settings.ppo.clone(),
+        disc_sets: s.settings.disc.clone(),
         latent: imitate::LatentInput::Sample,
         eval_episodes: p.eval_episodes,
         checkpoint_every: 10,
@@ -429,7 +483,7 @@ pub fn partial_results(out: &Path) -> Result<Option<Results>> {
     for seed in 1..=s.seeds {
         for mode in [Mode::Interpolation, Mode::Extrapolation] {
             for t in 0..s.targets(mode).len() {
-                for v in Variant::ALL {
+                for &v in &s.variants {
                     let dir = run_dir(out, mode, t, v, seed);
                     let Ok(text) = std::fs::read_to_string(dir.join("result.json")) else {
                         continue;
@@ -441,7 +495,9 @@ pub fn partial_results(out: &Path) -> Result<Option<Results>> {
                         variant: v,
                         seed,
                         return_mean: r.return_mean,
+                        length_mean: r.length_mean,
                         normalized: reference.normalize(mode, t, r.return_mean),
+                        normalized_target: reference.normalize_target(mode, t, r.return_mean),
                         dir: dir.strip_prefix(out).unwrap_or(&dir).display().to_string(),
                     });
                 }
@@ -451,13 +507,85 @@ pub fn partial_results(out: &Path) -> Result<Option<Results>> {
     Ok(Some(Results::new(&s, reference, records, f64::NAN)))
 }
 
+/// The representation settings of representation `name` (`full` or an ablation).
+fn repr_sets(s: &Setup, name: &str) -> Vec<String> {
+    let p = &s.plan;
+    let mut sets = vec![
+        format!("steps={}", p.repr_steps),
+        format!("z_state={}", p.latent.0),
+        format!("z_action={}", p.latent.1),
+    ];
+    sets.extend(s.settings.repr.iter().cloned());
+    match name {
+        "no_dyn" => sets.push("lambda_dyn=0".into()),
+        "no_mi_grad" => sets.push("mi_gradient=false".into()),
+        _ => {}
+    }
+    sets
+}
+
+/// Trains (or finds) a PPO expert with the true reward on `config`, at the experts' budget.
+fn expert(
+    s: &Setup,
+    config: &RobotConfig,
+    seed: u64,
+    dir: &Path,
+    quiet: bool,
+    overall: &indicatif::ProgressBar,
+) -> Result<()> {
+    if dir.join("policy.json").exists() {
+        overall.inc(s.plan.expert_steps);
+        return Ok(());
+    }
+    let a = TrainExpertArgs {
+        robot: robot_args(config, s.obs),
+        steps: s.plan.expert_steps,
+        seed,
+        out: dir.to_path_buf(),
+        preset: s.plan.preset.clone(),
+        ppo_config: None,
+        sets: s.settings.ppo.clone(),
+        checkpoint_every: 10,
+        quiet,
+    };
+    train_expert::train(&a, Some(overall))?;
+    Ok(())
+}
+
+/// The deterministic return of the reference expert in `dir` on its robot, evaluated like the
+/// learners (`eval_episodes` episodes, the same reset seeds as a seed-1 run).
+fn reference_return(s: &Setup, dir: &Path) -> Result<f64> {
+    let e = crate::expert::load_dir(dir)
+        .with_context(|| format!("reference expert {}", dir.display()))?;
+    let mut env = RobotEnv::new(&e.run.robot, s.obs)?;
+    let norm = e.state.cfg.norm_obs.then_some(&e.state.obs_norm);
+    let ev = irgail_learn::ppo::evaluate(
+        &e.policy,
+        norm,
+        &mut env,
+        s.plan.eval_episodes,
+        1_000_000 + 1000,
+        true,
+    )?;
+    Ok(ev.return_mean_std().0)
+}
+
 fn reference(out: &Path, s: &Setup) -> Result<Reference> {
     let path = out.join("reference.json");
     if let Ok(text) = std::fs::read_to_string(&path) {
         if let Ok(r) = serde_json::from_str::<Reference>(&text) {
-            return Ok(r);
+            if r.target_expert_interpolation.len() == s.interpolation.len()
+                && r.target_expert_extrapolation.len() == s.extrapolation.len()
+            {
+                return Ok(r);
+            }
         }
     }
+    let targets = |mode: Mode| -> Result<Vec<f64>> {
+        (0..s.targets(mode).len())
+            .map(|t| reference_return(s, &reference_dir(out, mode, t)))
+            .collect()
+    };
     let (demos, _) = imitate::load_data(&out.join("data/demos.safetensors"), s.family, s.obs)?;
     let demo = imitate::demo_returns(&demos);
     let expert_return = demo.iter().sum::<f64>() / demo.len().max(1) as f64;
@@ -489,6 +617,8 @@ fn reference(out: &Path, s: &Setup) -> Result<Reference> {
     let r = Reference {
         expert_return,
         expert_returns: demo,
+        target_expert_interpolation: targets(Mode::Interpolation)?,
+        target_expert_extrapolation: targets(Mode::Extrapolation)?,
         random_interpolation: random(&s.interpolation, 500)?,
         random_extrapolation: random(&s.extrapolation, 600)?,
     };

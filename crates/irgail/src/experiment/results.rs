@@ -15,6 +15,13 @@ pub struct Reference {
     pub random_interpolation: Vec<f64>,
     /// Random-policy mean return on each extrapolation target.
     pub random_extrapolation: Vec<f64>,
+    /// Each interpolation target's own expert (PPO with the true reward, the experts' budget):
+    /// its deterministic mean return. Empty in experiments from before this reference.
+    #[serde(default)]
+    pub target_expert_interpolation: Vec<f64>,
+    /// Each extrapolation target's own expert.
+    #[serde(default)]
+    pub target_expert_extrapolation: Vec<f64>,
 }
 
 impl Reference {
@@ -25,6 +32,21 @@ impl Reference {
             Mode::Extrapolation => self.random_extrapolation[t],
         };
         (r - random) / (self.expert_return - random)
+    }
+
+    /// (R − R_random) / (R_target − R_random) with R_target the target's own expert, if known.
+    pub fn normalize_target(&self, mode: Mode, t: usize, r: f64) -> Option<f64> {
+        let (random, expert) = match mode {
+            Mode::Interpolation => (
+                &self.random_interpolation,
+                &self.target_expert_interpolation,
+            ),
+            Mode::Extrapolation => (
+                &self.random_extrapolation,
+                &self.target_expert_extrapolation,
+            ),
+        };
+        Some((r - random[t]) / (expert.get(t)? - random[t]))
     }
 }
 
@@ -41,8 +63,14 @@ pub struct RunRecord {
     pub seed: u64,
     /// Deterministic evaluation return on the target.
     pub return_mean: f64,
-    /// Its normalised return.
+    /// Mean episode length of the evaluation.
+    #[serde(default)]
+    pub length_mean: f64,
+    /// Its normalised return against the experts' pooled demonstrations (the paper's).
     pub normalized: f64,
+    /// Its normalised return against the target's own expert.
+    #[serde(default)]
+    pub normalized_target: Option<f64>,
     /// The run's directory, relative to the experiment's.
     pub dir: String,
 }
@@ -54,10 +82,13 @@ pub struct Cell {
     pub mode: Mode,
     /// Variant.
     pub variant: Variant,
-    /// Mean normalised return.
+    /// Mean normalised return (against the pooled demonstrations, the paper's).
     pub mean: f64,
     /// Its standard deviation (population, over seeds × targets).
     pub std: f64,
+    /// Mean and std against each target's own expert (where every run has one).
+    #[serde(default)]
+    pub target: Option<(f64, f64)>,
     /// Runs in the cell.
     pub n: usize,
 }
@@ -100,11 +131,17 @@ impl Results {
                     continue;
                 }
                 let (mean, std) = irgail_learn::ppo::eval::mean_std(&x);
+                let per_target: Option<Vec<f64>> = runs
+                    .iter()
+                    .filter(|r| r.mode == mode && r.variant == v)
+                    .map(|r| r.normalized_target)
+                    .collect();
                 cells.push(Cell {
                     mode,
                     variant: v,
                     mean,
                     std,
+                    target: per_target.map(|t| irgail_learn::ppo::eval::mean_std(&t)),
                     n: x.len(),
                 });
             }

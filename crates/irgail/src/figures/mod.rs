@@ -72,7 +72,11 @@ fn out_path(a: &FigureArgs, name: &str) -> Result<PathBuf> {
 /// Draws the coupling figure; returns the robots of its rows.
 pub fn coupling_figure(dir: &Path, out: &Path, groups: usize, steps: usize) -> Result<Vec<String>> {
     let s = setup(dir)?;
-    let repr = crate::imitate::load_repr(&dir.join("repr/full"), s.family, s.obs)?;
+    let repr = crate::imitate::load_repr(
+        &crate::experiment::repr_dir(dir, "full", 1),
+        s.family,
+        s.obs,
+    )?;
     let mut robots: Vec<(String, RobotConfig, PathBuf)> = s
         .experts
         .iter()
@@ -144,7 +148,11 @@ pub fn coupling_figure(dir: &Path, out: &Path, groups: usize, steps: usize) -> R
 /// Draws the latent figure; returns its numbers.
 pub fn latent_figure(dir: &Path, out: &Path) -> Result<latent::LatentStats> {
     let s = setup(dir)?;
-    let repr = crate::imitate::load_repr(&dir.join("repr/full"), s.family, s.obs)?;
+    let repr = crate::imitate::load_repr(
+        &crate::experiment::repr_dir(dir, "full", 1),
+        s.family,
+        s.obs,
+    )?;
     let (t, _) = dataset::load(&dir.join("data/repr.safetensors"))?;
     let robots: Vec<u32> = (0..s.plan.random_robots as u32)
         .step_by(2)

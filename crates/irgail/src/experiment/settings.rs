@@ -1,0 +1,262 @@
+//! What an experiment's `--protocol` and `--set` choose, beyond the budget: where the
+//! representation's random robots come from, the representation's and the discriminator's
+//! settings, PPO overrides; and the targets named with `--targets`.
+//!
+//! `--set` takes `data.FIELD=V` ([`DataSettings`]), `repr.FIELD=V` (`irgail train-repr --set`),
+//! `disc.FIELD=V` (`irgail imitate --disc`), and `FIELD=V` or `ppo.FIELD=V` (PPO, experts and
+//! learners alike). They apply after the protocol's own, so they override it.
+use anyhow::{bail, Context, Result};
+use irgail_robots::sampling::Ball;
+use irgail_robots::{Family, RobotConfig};
+use serde::{Deserialize, Serialize};
+
+/// A named set of method settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Protocol {
+    /// The paper's: random robots in B only, c z-scored with B's statistics, MINE on every row
+    /// (random and expert rollouts) measuring posterior samples, reward −log(1 − D).
+    Paper,
+    /// Ours: the best combination measured (docs/results.md, "Extrapolation: A/B").
+    Ours,
+}
+
+impl std::fmt::Display for Protocol {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Protocol::Paper => "paper",
+            Protocol::Ours => "ours",
+        })
+    }
+}
+
+impl Protocol {
+    /// The protocol's settings as `--set` lines (applied before the user's).
+    pub fn sets(self) -> Vec<String> {
+        let paper = [
+            "data.random_region=ball",
+            "repr.c_scaling=batch",
+            "repr.mine_rows=all",
+            "repr.mine_input=sample",
+            "disc.reward=gail",
+        ];
+        let ours = [
+            "data.random_region=ball_and_space",
+            "repr.c_scaling=space",
+            "repr.mine_rows=random",
+            "repr.mine_input=sample",
+            "disc.reward=gail",
+        ];
+        match self {
+            Protocol::Paper => paper.map(String::from).to_vec(),
+            Protocol::Ours => ours.map(String::from).to_vec(),
+        }
+    }
+}
+
+/// Where the representation data's random-policy robots come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RandomRegion {
+    /// `random_robots` robots in B (the paper).
+    Ball,
+    /// Those, and `space_robots` more drawn uniformly from the whole configuration space: a
+    /// labelled deviation from the paper. They need no expert and no reward, and they put
+    /// extrapolation targets' c inside the range the encoders are trained on.
+    BallAndSpace,
+}
+
+/// The `data.*` settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataSettings {
+    /// Where the random-policy robots come from.
+    pub random_region: RandomRegion,
+    /// Robots drawn from the whole space with `ball_and_space`.
+    pub space_robots: usize,
+}
+
+impl Default for DataSettings {
+    fn default() -> Self {
+        Self {
+            random_region: RandomRegion::Ball,
+            space_robots: 16,
+        }
+    }
+}
+
+impl DataSettings {
+    /// Robots from the whole space to collect.
+    pub fn space_robot_count(&self) -> usize {
+        match self.random_region {
+            RandomRegion::Ball => 0,
+            RandomRegion::BallAndSpace => self.space_robots,
+        }
+    }
+}
+
+/// The settings of one experiment, split by what they configure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// The protocol they start from.
+    pub protocol: Protocol,
+    /// Data collection.
+    pub data: DataSettings,
+    /// `irgail train-repr --set` lines (of every representation; the ablations add theirs).
+    pub repr: Vec<String>,
+    /// `irgail imitate --disc` lines.
+    pub disc: Vec<String>,
+    /// PPO overrides of experts and learners.
+    pub ppo: Vec<String>,
+}
+
+impl Settings {
+    /// The protocol's settings, then `sets` (each `[data.|repr.|disc.|ppo.]FIELD=VALUE`).
+    pub fn new(protocol: Protocol, sets: &[String]) -> Result<Self> {
+        let (mut data, mut repr, mut disc, mut ppo) = (vec![], vec![], vec![], vec![]);
+        for s in protocol.sets().iter().chain(sets) {
+            let (key, value) = s.split_once('=').with_context(|| {
+                format!("--set {s}: expected [data.|repr.|disc.|ppo.]field=value")
+            })?;
+            let line = |field: &str| format!("{field}={value}");
+            match key.split_once('.') {
+                Some(("data", f)) => data.push(line(f)),
+                Some(("repr", f)) => repr.push(line(f)),
+                Some(("disc", f)) => disc.push(line(f)),
+                Some(("ppo", f)) => ppo.push(line(f)),
+                Some((prefix, _)) => bail!(
+                    "--set {s}: unknown prefix '{prefix}'; use data., repr., disc. or ppo. (or none for PPO)"
+                ),
+                None => ppo.push(s.clone()),
+            }
+        }
+        let data = crate::overrides::apply(&DataSettings::default(), &data, "--set data.", "data")?;
+        // Check the representation and discriminator lines now, not an hour into the run.
+        crate::train_repr::config(&repr).context("--set repr.")?;
+        crate::imitate::disc_config(&disc).context("--set disc.")?;
+        crate::train_expert::ppo_config("default", None, &ppo).context("--set (PPO)")?;
+        Ok(Self {
+            protocol,
+            data,
+            repr,
+            disc,
+            ppo,
+        })
+    }
+}
+
+/// Targets named on the command line: `int:k=v,k=v;ext:k=v,...` (factors not named stay at
+/// 1.0, Gymnasium's robot), or `@FILE` with that text (newlines count as `;`).
+pub fn parse_targets(
+    family: Family,
+    ball: &Ball,
+    spec: &str,
+) -> Result<(Vec<RobotConfig>, Vec<RobotConfig>)> {
+    let text = match spec.strip_prefix('@') {
+        Some(path) => std::fs::read_to_string(path)
+            .with_context(|| format!("--targets @{path}: cannot read the file"))?,
+        None => spec.to_string(),
+    };
+    let (mut int, mut ext) = (Vec::new(), Vec::new());
+    for entry in text
+        .split([';', '\n'])
+        .map(str::trim)
+        .filter(|e| !e.is_empty())
+    {
+        let (mode, config) = entry
+            .split_once(':')
+            .with_context(|| format!("--targets '{entry}': expected int:k=v,... or ext:k=v,..."))?;
+        let config = RobotConfig::parse(family, config.trim())
+            .with_context(|| format!("--targets '{entry}'"))?;
+        let d = ball.distance(&config);
+        match mode.trim() {
+            "int" => {
+                if !ball.contains(&config) {
+                    bail!(
+                        "--targets '{entry}': an interpolation target must lie in B, but it is {d:.3} from B's centre (radius {}; normalised units)",
+                        ball.radius
+                    );
+                }
+                int.push(config);
+            }
+            "ext" => {
+                if ball.contains(&config) {
+                    bail!(
+                        "--targets '{entry}': an extrapolation target must lie outside B, but it is {d:.3} from B's centre (radius {}; normalised units)",
+                        ball.radius
+                    );
+                }
+                ext.push(config);
+            }
+            other => bail!("--targets '{entry}': unknown mode '{other}'; use int or ext"),
+        }
+    }
+    if int.is_empty() && ext.is_empty() {
+        bail!("--targets '{spec}': no target named");
+    }
+    Ok((int, ext))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sets_go_to_what_they_configure_after_the_protocol() {
+        let s = Settings::new(
+            Protocol::Paper,
+            &[
+                "data.random_region=ball_and_space".into(),
+                "repr.steps=100".into(),
+                "disc.reward=logit".into(),
+                "env_threads=1".into(),
+                "ppo.num_envs=2".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(s.data.random_region, RandomRegion::BallAndSpace);
+        assert_eq!(s.data.space_robot_count(), 16);
+        assert_eq!(s.repr.last().unwrap(), "steps=100");
+        assert!(s.repr.contains(&"mine_rows=all".to_string()));
+        assert_eq!(s.disc, vec!["reward=gail", "reward=logit"]);
+        assert_eq!(s.ppo, vec!["env_threads=1", "num_envs=2"]);
+        let paper = Settings::new(Protocol::Paper, &[]).unwrap();
+        assert_eq!(paper.data.space_robot_count(), 0);
+        for bad in [
+            "repr.no_such=1",
+            "disc.reward=nope",
+            "data.random_region=moon",
+            "x.y=1",
+            "junk",
+        ] {
+            assert!(
+                Settings::new(Protocol::Ours, &[bad.into()]).is_err(),
+                "{bad}"
+            );
+        }
+        let err = Settings::new(Protocol::Ours, &["x.y=1".into()]).unwrap_err();
+        assert!(err.to_string().contains("unknown prefix 'x'"), "{err}");
+    }
+
+    #[test]
+    fn named_targets_are_checked_against_the_space_and_b() {
+        let f = Family::InvertedDoublePendulum;
+        let ball = Ball::default_for(f);
+        // B's centre is the cube's centre: (2, 2, 1).
+        let (int, ext) = parse_targets(
+            f,
+            &ball,
+            "int:pole1_length=2,pole2_length=2; ext:pole1_length=2.9,pole2_length=2.9,pole2_mass=1.45",
+        )
+        .unwrap();
+        assert_eq!(int[0].values(), &[2.0, 2.0, 1.0]);
+        assert_eq!(ext[0].values(), &[2.9, 2.9, 1.45]);
+        let err = parse_targets(f, &ball, "int:pole1_length=2.9").unwrap_err();
+        assert!(format!("{err:#}").contains("must lie in B"), "{err:#}");
+        let err = parse_targets(f, &ball, "ext:pole1_length=2,pole2_length=2").unwrap_err();
+        assert!(format!("{err:#}").contains("must lie outside B"), "{err:#}");
+        let err = parse_targets(f, &ball, "ext:pole1_length=9").unwrap_err();
+        assert!(format!("{err:#}").contains("pole1_length"), "{err:#}");
+        assert!(parse_targets(f, &ball, "mid:pole1_length=2").is_err());
+    }
+}
