@@ -51,6 +51,8 @@ fn collect_writes_demonstrations_and_representation_data() {
         "4",
         "--random-steps",
         "300",
+        "--space-robots",
+        "2",
         "--expert-repr-steps",
         "100",
         "--seed",
@@ -100,7 +102,7 @@ fn collect_writes_demonstrations_and_representation_data() {
         );
     }
     let (repr, h) = dataset::load(&out.join("repr.safetensors")).unwrap();
-    assert_eq!(repr.len(), 4 * 300 + 2 * 100);
+    assert_eq!(repr.len(), (4 + 2) * 300 + 2 * 100);
     let ball = Ball::default_for(Family::InvertedPendulum);
     for src in &h.robots[..4] {
         assert_eq!(src.policy_kind, "random");
@@ -108,7 +110,13 @@ fn collect_writes_demonstrations_and_representation_data() {
             ball.contains(&RobotConfig::new(Family::InvertedPendulum, src.config.clone()).unwrap())
         );
     }
-    assert_eq!(h.robots[4].policy_kind, "expert");
+    // The two robots from the whole configuration space, drawn with seed + 1.
+    let space = Ball::sample_space(Family::InvertedPendulum, 2, 4).unwrap();
+    for (src, want) in h.robots[4..6].iter().zip(&space) {
+        assert_eq!(src.policy_kind, "random");
+        assert_eq!(src.config, want.values());
+    }
+    assert_eq!(h.robots[6].policy_kind, "expert");
     // s_next of a non-final step is the next row's s.
     let od = repr.obs_dim;
     assert_eq!(&repr.s_next[..od], &repr.s[od..2 * od]);
@@ -124,6 +132,11 @@ fn collect_writes_demonstrations_and_representation_data() {
         &r,
         "--set",
         "steps=160",
+        // The settings that read the header: the family's bounds and the policy kinds.
+        "--set",
+        "c_scaling=space",
+        "--set",
+        "mine_rows=random",
         "--checkpoint-every",
         "40",
         "--quiet",
@@ -164,6 +177,21 @@ fn collect_writes_demonstrations_and_representation_data() {
         inv["r2_c_from_state"].as_f64().unwrap().is_finite()
             && inv["rec_state"].as_f64().unwrap() >= 0.0
     );
+    // c was scaled to the family's space: lower bounds to 0, ranges to 1.
+    let repr_meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rep.join("repr.json")).unwrap()).unwrap();
+    let c_norm = &repr_meta["trainer"]["norm"][2];
+    let spec = Family::InvertedPendulum.params();
+    for (k, p) in spec.iter().enumerate() {
+        let (m, s) = (
+            c_norm["mean"][k].as_f64().unwrap(),
+            c_norm["std"][k].as_f64().unwrap(),
+        );
+        assert!(
+            (m - p.low).abs() < 1e-6 && (s - (p.high - p.low)).abs() < 1e-6,
+            "{c_norm}"
+        );
+    }
     // An expert of another family is refused.
     let o = irgail(&[
         "collect",

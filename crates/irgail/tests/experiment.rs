@@ -1,6 +1,6 @@
 //! The experiment pipeline end to end at the smoke budget: killed in the middle and started
-//! again, it resumes without redoing finished stages, it produces a table with every cell of its
-//! column filled, and its report has the figures.
+//! again, it resumes without redoing finished stages, it produces both tables (per-target and
+//! pooled reference) with every cell of its column filled, and its report has the figures.
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant, SystemTime};
@@ -45,9 +45,11 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     let kept = [
         out.join("experts/expert_0/policy.json"),
         out.join("experts/expert_3/policy.json"),
+        out.join("references/int_0/policy.json"),
+        out.join("references/ext_0/policy.json"),
         out.join("data/demos.safetensors"),
-        out.join("repr/full/repr.json"),
-        out.join("repr/no_mi_grad/repr.json"),
+        out.join("repr/full/seed_1/repr.json"),
+        out.join("repr/no_mi_grad/seed_1/repr.json"),
         first.clone(),
     ];
     let before: Vec<SystemTime> = kept.iter().map(|p| mtime(p)).collect();
@@ -73,12 +75,14 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     assert_eq!(updates, (1..=updates.len()).collect::<Vec<_>>());
     assert_eq!(updates.len(), 15, "30k steps in 2048-step iterations");
 
-    // The table: the IPend (K) column filled in all ten rows with finite scores.
+    // The tables (per-target reference, then pooled demonstrations): the IPend (K) column
+    // filled in all ten rows of each with finite scores.
+    assert!(stdout.contains("each target's own expert"), "{stdout}");
     let rows: Vec<&str> = stdout
         .lines()
         .filter(|l| l.starts_with("| Int.") || l.starts_with("| Ext."))
         .collect();
-    assert_eq!(rows.len(), 10, "{stdout}");
+    assert_eq!(rows.len(), 20, "{stdout}");
     for row in rows {
         let cell = row.split('|').nth(3).unwrap().trim();
         let mean: f64 = cell.split('±').next().unwrap().parse().unwrap_or_else(|_| {
@@ -90,6 +94,25 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(results["runs"].as_array().unwrap().len(), 10);
     assert!((results["reference"]["expert_return"].as_f64().unwrap() - 1000.0).abs() < 200.0);
+    // The per-target reference exists, comes from the target's own expert, and is used.
+    let reference = &results["reference"];
+    let target_expert = reference["target_expert_interpolation"][0]
+        .as_f64()
+        .unwrap();
+    let random = reference["random_interpolation"][0].as_f64().unwrap();
+    assert!(
+        target_expert > 500.0,
+        "the target's expert balances: {target_expert}"
+    );
+    for run in results["runs"].as_array().unwrap() {
+        if run["mode"] != "interpolation" {
+            continue;
+        }
+        let r = run["return_mean"].as_f64().unwrap();
+        let want = (r - random) / (target_expert - random);
+        let got = run["normalized_target"].as_f64().unwrap();
+        assert!((got - want).abs() < 1e-9, "{run}");
+    }
 
     // The report: table, three figures that are not blank, settings.
     let o = Command::new(env!("CARGO_BIN_EXE_irgail"))

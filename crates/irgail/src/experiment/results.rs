@@ -164,3 +164,35 @@ impl Results {
         self.cells.iter().find(|c| c.mode == mode && c.variant == v)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_against_the_pooled_demonstrations_and_the_targets_own_expert() {
+        let r = Reference {
+            expert_return: 1000.0,
+            expert_returns: vec![1000.0],
+            random_interpolation: vec![100.0],
+            random_extrapolation: vec![0.0, 50.0],
+            target_expert_interpolation: vec![400.0],
+            target_expert_extrapolation: vec![2000.0, 550.0],
+        };
+        // 250 on the interpolation target: a quarter of the way to the pooled demonstrations
+        // (1000) from random (100) is 325, so 1/6; half of the way to its own expert (400).
+        assert!((r.normalize(Mode::Interpolation, 0, 250.0) - 150.0 / 900.0).abs() < 1e-12);
+        assert_eq!(r.normalize_target(Mode::Interpolation, 0, 250.0), Some(0.5));
+        assert_eq!(r.normalize_target(Mode::Extrapolation, 1, 300.0), Some(0.5));
+        assert_eq!(
+            r.normalize_target(Mode::Extrapolation, 0, 500.0),
+            Some(0.25)
+        );
+        let old = Reference {
+            target_expert_interpolation: vec![],
+            target_expert_extrapolation: vec![],
+            ..r
+        };
+        assert_eq!(old.normalize_target(Mode::Interpolation, 0, 250.0), None);
+    }
+}

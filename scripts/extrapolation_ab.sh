@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The extrapolation A/B of docs/results.md: each named arm is one `irgail experiment` at the
+# `small` budget (3 seeds x 3 interpolation + 3 extrapolation targets), on one core
+# (env_threads=1), in runs/ab/<family>_<arm>. Every arm starts from the paper's protocol and
+# reuses the experts and the per-target reference experts of runs/ab/<family>_paper (copied in:
+# same robots, same seeds, so the same policies), which must have run first.
+#
+#   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
+#   FAMILY: idp | hop   ARM: paper space region minerows mean logit ours ours_all
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+bin=${IRGAIL_BIN:-target/release/irgail}
+family=$1
+shift
+case $family in
+idp) robot=inverted_double_pendulum ;;
+hop) robot=hopper ;;
+*) echo "unknown family $family (idp or hop)" >&2 && exit 2 ;;
+esac
+for arm in "$@"; do
+    out=runs/ab/${family}_$arm
+    variants=(--variants irgail)
+    case $arm in
+    paper) sets=() variants=(--variants gail,tpil,irgail) ;;
+    space) sets=(--set repr.c_scaling=space) ;;
+    region) sets=(--set data.random_region=ball_and_space) ;;
+    minerows) sets=(--set repr.mine_rows=random) ;;
+    mean) sets=(--set repr.mine_input=mean) ;;
+    logit) sets=(--set disc.reward=logit) ;;
+    ours) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
+    ours_all) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) variants=() ;;
+    *) echo "unknown arm $arm" >&2 && exit 2 ;;
+    esac
+    mkdir -p "$out"
+    if [ "$arm" != paper ]; then
+        for d in experts references; do
+            [ -d "$out/$d" ] || cp -r "runs/ab/${family}_paper/$d" "$out/$d"
+        done
+    fi
+    echo "$(date -u +%FT%TZ) start $out" >&2
+    "$bin" experiment --robot "$robot" --obs angle --budget small --protocol paper \
+        "${sets[@]}" "${variants[@]}" --set env_threads=1 --out "$out" --quiet
+    echo "$(date -u +%FT%TZ) done $out" >&2
+done
