@@ -179,8 +179,8 @@ mod tests {
             target_expert_interpolation: vec![400.0],
             target_expert_extrapolation: vec![2000.0, 550.0],
         };
-        // 250 on the interpolation target: a quarter of the way to the pooled demonstrations
-        // (1000) from random (100) is 325, so 1/6; half of the way to its own expert (400).
+        // 250 on the interpolation target: (250 − 100)/(1000 − 100) = 1/6 of the way from
+        // random to the pooled demonstrations, (250 − 100)/(400 − 100) = 1/2 to its own expert.
         assert!((r.normalize(Mode::Interpolation, 0, 250.0) - 150.0 / 900.0).abs() < 1e-12);
         assert_eq!(r.normalize_target(Mode::Interpolation, 0, 250.0), Some(0.5));
         assert_eq!(r.normalize_target(Mode::Extrapolation, 1, 300.0), Some(0.5));
