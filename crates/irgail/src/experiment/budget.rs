@@ -100,7 +100,7 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
                 _ => 500_000,
             },
             5_000,
-            1,
+            3,
             10,
         ),
         Budget::Paper => (
