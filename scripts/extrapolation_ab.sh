@@ -6,7 +6,7 @@
 # same robots, same seeds, so the same policies), which must have run first.
 #
 #   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
-#   FAMILY: idp | hop   ARM: paper space region minerows mean logit ours ours_all
+#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours_all
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bin=${IRGAIL_BIN:-target/release/irgail}
@@ -26,6 +26,7 @@ for arm in "$@"; do
     region) sets=(--set data.random_region=ball_and_space) ;;
     minerows) sets=(--set repr.mine_rows=random) ;;
     mean) sets=(--set repr.mine_input=mean) ;;
+    meanmean) sets=(--set repr.mine_input=mean --set imitate.latent=mean) ;;
     logit) sets=(--set disc.reward=logit) ;;
     ours) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     ours_all) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) variants=() ;;

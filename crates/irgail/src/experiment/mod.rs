@@ -461,7 +461,7 @@ fn run_args(
         preset: p.preset.clone(),
         sets: s.settings.ppo.clone(),
         disc_sets: s.settings.disc.clone(),
-        latent: imitate::LatentInput::Sample,
+        latent: s.settings.imitate.latent,
         eval_episodes: p.eval_episodes,
         checkpoint_every: 10,
         quiet,

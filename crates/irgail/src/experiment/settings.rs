@@ -3,8 +3,10 @@
 //! settings, PPO overrides; and the targets named with `--targets`.
 //!
 //! `--set` takes `data.FIELD=V` ([`DataSettings`]), `repr.FIELD=V` (`irgail train-repr --set`),
-//! `disc.FIELD=V` (`irgail imitate --disc`), and `FIELD=V` or `ppo.FIELD=V` (PPO, experts and
-//! learners alike). They apply after the protocol's own, so they override it.
+//! `disc.FIELD=V` (`irgail imitate --disc`), `imitate.FIELD=V` ([`ImitateSettings`]), and
+//! `FIELD=V` or `ppo.FIELD=V` (PPO, experts and learners alike). They apply after the
+//! protocol's own, so they override it.
+use crate::imitate::LatentInput;
 use anyhow::{bail, Context, Result};
 use irgail_robots::sampling::Ball;
 use irgail_robots::{Family, RobotConfig};
@@ -95,6 +97,22 @@ impl DataSettings {
     }
 }
 
+/// The `imitate.*` settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImitateSettings {
+    /// What IR-GAIL's discriminator sees of the encoders: posterior samples or means.
+    pub latent: LatentInput,
+}
+
+impl Default for ImitateSettings {
+    fn default() -> Self {
+        Self {
+            latent: LatentInput::Sample,
+        }
+    }
+}
+
 /// The settings of one experiment, split by what they configure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -108,12 +126,16 @@ pub struct Settings {
     pub disc: Vec<String>,
     /// PPO overrides of experts and learners.
     pub ppo: Vec<String>,
+    /// The imitation runs' own settings (missing in experiments from before them: defaults).
+    #[serde(default)]
+    pub imitate: ImitateSettings,
 }
 
 impl Settings {
     /// The protocol's settings, then `sets` (each `[data.|repr.|disc.|ppo.]FIELD=VALUE`).
     pub fn new(protocol: Protocol, sets: &[String]) -> Result<Self> {
         let (mut data, mut repr, mut disc, mut ppo) = (vec![], vec![], vec![], vec![]);
+        let mut imitate = vec![];
         for s in protocol.sets().iter().chain(sets) {
             let (key, value) = s.split_once('=').with_context(|| {
                 format!("--set {s}: expected [data.|repr.|disc.|ppo.]field=value")
@@ -124,13 +146,20 @@ impl Settings {
                 Some(("repr", f)) => repr.push(line(f)),
                 Some(("disc", f)) => disc.push(line(f)),
                 Some(("ppo", f)) => ppo.push(line(f)),
+                Some(("imitate", f)) => imitate.push(line(f)),
                 Some((prefix, _)) => bail!(
-                    "--set {s}: unknown prefix '{prefix}'; use data., repr., disc. or ppo. (or none for PPO)"
+                    "--set {s}: unknown prefix '{prefix}'; use data., repr., disc., imitate. or ppo. (or none for PPO)"
                 ),
                 None => ppo.push(s.clone()),
             }
         }
         let data = crate::overrides::apply(&DataSettings::default(), &data, "--set data.", "data")?;
+        let imitate = crate::overrides::apply(
+            &ImitateSettings::default(),
+            &imitate,
+            "--set imitate.",
+            "imitation",
+        )?;
         // Check the representation and discriminator lines now, not an hour into the run.
         crate::train_repr::config(&repr).context("--set repr.")?;
         crate::imitate::disc_config(&disc).context("--set disc.")?;
@@ -141,6 +170,7 @@ impl Settings {
             repr,
             disc,
             ppo,
+            imitate,
         })
     }
 }
@@ -211,9 +241,11 @@ mod tests {
                 "disc.reward=logit".into(),
                 "env_threads=1".into(),
                 "ppo.num_envs=2".into(),
+                "imitate.latent=mean".into(),
             ],
         )
         .unwrap();
+        assert_eq!(s.imitate.latent, LatentInput::Mean);
         assert_eq!(s.data.random_region, RandomRegion::BallAndSpace);
         assert_eq!(s.data.space_robot_count(), 16);
         assert_eq!(s.repr.last().unwrap(), "steps=100");
