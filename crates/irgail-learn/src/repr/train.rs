@@ -685,7 +685,13 @@ fn space_scaling(info: &DataInfo, cfg_dim: usize) -> Result<Standardizer> {
             "needs the family's configuration space (the dataset's header names the family)",
         )
     })?;
-    if lo.len() != cfg_dim || hi.len() != cfg_dim || lo.iter().zip(hi).any(|(l, h)| !(h > l)) {
+    if lo.len() != cfg_dim
+        || hi.len() != cfg_dim
+        || lo
+            .iter()
+            .zip(hi)
+            .any(|(l, h)| h.partial_cmp(l) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(LearnError::config(
             "configuration space",
             format!("{lo:?} to {hi:?}"),

@@ -1,0 +1,44 @@
+#!/usr/bin/env python3
+"""Copies an experiment's compact results into the repository (no policies, no datasets):
+experiment.json, reference.json, results.json, table.md, each representation's
+invariance.json (as invariance/<name>_seed_<s>.json) and each run's result.json and a
+downsampled progress.csv (every K-th row and the last; as curves/<mode>_<t>/<variant>/seed_<s>.csv).
+
+    scripts/keep_results.py runs/ab/idp_ours docs/results/ab/idp_ours [--every 4]
+
+`irgail table DEST` reads the copy as it reads the experiment.
+"""
+import argparse
+import shutil
+from pathlib import Path
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("src", type=Path)
+    ap.add_argument("dest", type=Path)
+    ap.add_argument("--every", type=int, default=4)
+    a = ap.parse_args()
+    a.dest.mkdir(parents=True, exist_ok=True)
+    for f in ["experiment.json", "reference.json", "results.json", "table.md"]:
+        if (a.src / f).exists():
+            shutil.copy(a.src / f, a.dest / f)
+    for inv in sorted(a.src.glob("repr/*/seed_*/invariance.json")):
+        name, seed = inv.parent.parent.name, inv.parent.name
+        out = a.dest / "invariance" / f"{name}_{seed}.json"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(inv, out)
+    for res in sorted(a.src.glob("runs/*/*/seed_*/result.json")):
+        rel = res.parent.relative_to(a.src / "runs")
+        out = a.dest / "curves" / rel
+        out.mkdir(parents=True, exist_ok=True)
+        shutil.copy(res, out / "result.json")
+        lines = (res.parent / "progress.csv").read_text().splitlines()
+        keep = [lines[0]] + [l for i, l in enumerate(lines[1:]) if i % a.every == 0]
+        if lines[-1] not in keep:
+            keep.append(lines[-1])
+        (out / "progress.csv").write_text("\n".join(keep) + "\n")
+
+
+if __name__ == "__main__":
+    main()
