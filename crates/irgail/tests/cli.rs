@@ -179,3 +179,42 @@ fn mjcf_of_a_scaled_robot_compiles_to_what_it_says() {
     // Head of 2 m in front of the root at x1 = 0.5: fromto 2.5 → 0.5.
     assert!(xml.contains(r#"fromto="2.5 0 0 0.5 0 0""#), "{xml}");
 }
+
+/// Bad experiment settings and targets are refused before any stage runs (nothing is written).
+#[test]
+fn experiment_refuses_bad_settings_and_targets_before_running() {
+    let out = std::env::temp_dir().join(format!("irgail-cli-exp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = out.to_str().unwrap();
+    let exp = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = ["experiment", "--budget", "smoke", "--quiet", "--out", o]
+            .map(String::from)
+            .to_vec();
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    for (extra, needle) in [
+        (
+            &["--targets", "int:pole_length=4.9"][..],
+            "an interpolation target must lie in B",
+        ),
+        (
+            &["--targets", "ext:pole_length=2.875,gear=1.25"],
+            "must lie outside B",
+        ),
+        (&["--targets", "ext:pole_length=9"], "pole_length"),
+        (&["--set", "repr.no_such_field=1"], "no_such_field"),
+        (&["--set", "disc.reward=sometimes"], "disc"),
+        (&["--set", "data.random_region=moon"], "data"),
+        (&["--set", "xyz.a=1"], "unknown prefix 'xyz'"),
+    ] {
+        let args = exp(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with(&args, needle);
+        assert!(
+            !out.join("experts").exists(),
+            "{extra:?}: a stage ran before the check"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

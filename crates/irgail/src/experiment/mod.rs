@@ -291,8 +291,8 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
 pub fn run(args: &ExperimentArgs) -> Result<Results> {
     let started = Instant::now();
     let out = args.out.clone().unwrap_or_else(|| default_out(args));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let s = setup(args)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let setup_path = out.join("experiment.json");
     if let Ok(text) = std::fs::read_to_string(&setup_path) {
         let saved: Setup = serde_json::from_str(&text)
