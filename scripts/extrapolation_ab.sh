@@ -6,7 +6,7 @@
 # same robots, same seeds, so the same policies), which must have run first.
 #
 #   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
-#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours_all ours_mm
+#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bin=${IRGAIL_BIN:-target/release/irgail}
@@ -30,6 +30,7 @@ for arm in "$@"; do
     logit) sets=(--set disc.reward=logit) ;;
     ours) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     ours_all) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) variants=() ;;
+    ours2) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     ours_mm) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random --set repr.mine_input=mean --set imitate.latent=mean) ;;
     *) echo "unknown arm $arm" >&2 && exit 2 ;;
     esac

@@ -19,7 +19,10 @@ pub enum Protocol {
     /// The paper's: random robots in B only, c z-scored with B's statistics, MINE on every row
     /// (random and expert rollouts) measuring posterior samples, reward −log(1 − D).
     Paper,
-    /// Ours: the best combination measured (docs/results.md, "Extrapolation: A/B").
+    /// Ours: the paper's, with random robots also drawn from the whole configuration space
+    /// and MINE on random-policy rows only: the two switches that each helped alone in the
+    /// A/B (docs/results.md, "Extrapolation: the A/B of issue 12"); scaling c to the space
+    /// did not.
     Ours,
 }
 
@@ -44,7 +47,7 @@ impl Protocol {
         ];
         let ours = [
             "data.random_region=ball_and_space",
-            "repr.c_scaling=space",
+            "repr.c_scaling=batch",
             "repr.mine_rows=random",
             "repr.mine_input=sample",
             "disc.reward=gail",
