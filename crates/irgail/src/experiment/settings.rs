@@ -20,9 +20,9 @@ pub enum Protocol {
     /// (random and expert rollouts) measuring posterior samples, reward −log(1 − D).
     Paper,
     /// Ours: the paper's, with random robots also drawn from the whole configuration space
-    /// and MINE on random-policy rows only: the two switches that each helped alone in the
-    /// A/B (docs/results.md, "Extrapolation: the A/B of issue 12"); scaling c to the space
-    /// did not.
+    /// and MINE on random-policy rows only (docs/results.md, "Extrapolation: the A/B of issue
+    /// 12": on IDP each of the three c-side switches helped alone, all three together less;
+    /// this pair was chosen before the `space` arm had finished, and measured as `ours2`).
     Ours,
 }
 
