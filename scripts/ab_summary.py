@@ -24,7 +24,7 @@ def fmt(ms):
 
 def main(dirs):
     cols = ["arm", "variant", "int (target)", "ext (target)", "int (pooled)", "ext (pooled)",
-            "R²(c|z_s)", "R²(c|z_a)", "R²(c|μ_s)", "R²(c|μ_a)", "rec s / a", "runs", "wall s"]
+            "R²(c\\|z_s)", "R²(c\\|z_a)", "R²(c\\|μ_s)", "R²(c\\|μ_a)", "rec s / a", "runs", "wall s"]
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for d in map(Path, dirs):
