@@ -90,12 +90,12 @@ impl Posterior {
         leading_columns(self.trace.output(), self.rows(), self.dim)
     }
 
-    /// The means when `means`, else the sample.
-    pub(crate) fn code(&self, means: bool) -> Vec<f32> {
+    /// The means when `means`, else the sample (moved out, not copied).
+    pub(crate) fn into_code(self, means: bool) -> Vec<f32> {
         if means {
             self.means()
         } else {
-            self.z.clone()
+            self.z
         }
     }
 

@@ -646,13 +646,13 @@ impl ReprTrainer {
         let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
         let state_half = move || -> Result<()> {
             let mut rng = Pcg32::seed_from_u64(seeds[0]);
-            let z = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?.code(on_means);
+            let z = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?.into_code(on_means);
             ascend(mine_s, opt_ts, &z, zs, &mut rng)
         };
         let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
         let action_half = move || -> Result<()> {
             let mut rng = Pcg32::seed_from_u64(seeds[1]);
-            let z = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?.code(on_means);
+            let z = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?.into_code(on_means);
             ascend(mine_a, opt_ta, &z, za, &mut rng)
         };
         let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
@@ -822,20 +822,17 @@ impl HandBranch {
         let (mut kl_weight, mut terms, mut dmu) = (0.0, None, None);
         if let Some(r) = reg {
             let kl = post.kl();
-            let code = post.code(r.on_means);
-            let all: Vec<usize>;
-            let rows = match r.rows {
-                Some(p) => p,
-                None => {
-                    all = (0..b).collect();
-                    &all
-                }
-            };
-            let cd = c.len() / b;
-            let (zm, cm) = (gather(&code, dim, rows), gather(c, cd, rows));
+            // MINE's input: the sample (borrowed) or the means, on every row or on `r.rows`
+            // (copied out only then): the default costs no copy on this per-step path.
+            let means = r.on_means.then(|| post.means());
+            let code = means.as_deref().unwrap_or(&post.z);
+            let picked = r
+                .rows
+                .map(|p| (gather(code, dim, p), gather(c, c.len() / b, p)));
+            let (zm, cm) = picked.as_ref().map_or((code, c), |(z, c)| (&z[..], &c[..]));
             let mi = r
                 .mine
-                .descent_terms(&zm, &cm, rows.len(), &mut rng, r.mi_gradient)?;
+                .descent_terms(zm, cm, zm.len() / dim, &mut rng, r.mi_gradient)?;
             if let Some(d) = &mi.dz {
                 let l = r.lambda_mi as f32;
                 let target = if r.on_means {
@@ -843,12 +840,15 @@ impl HandBranch {
                 } else {
                     &mut dz
                 };
-                for (k, &i) in rows.iter().enumerate() {
-                    let (t, d) = (
-                        &mut target[i * dim..(i + 1) * dim],
-                        &d[k * dim..(k + 1) * dim],
-                    );
-                    t.iter_mut().zip(d).for_each(|(g, d)| *g += l * d);
+                let add =
+                    |t: &mut [f32], d: &[f32]| t.iter_mut().zip(d).for_each(|(g, d)| *g += l * d);
+                match r.rows {
+                    None => add(target, d),
+                    Some(p) => {
+                        for (&i, d) in p.iter().zip(d.chunks(dim)) {
+                            add(&mut target[i * dim..(i + 1) * dim], d);
+                        }
+                    }
                 }
             }
             value += r.lambda_kl * kl + r.lambda_mi * mi.surrogate;
