@@ -2,26 +2,12 @@
 //!
 //! Run without arguments for the built-in default job (the smoke experiment on
 //! inverted_pendulum with keypoint observations, 3 seeds); `irgail --help` lists the commands.
-mod bench_env;
-mod bench_repr;
-mod collect;
-mod csv_log;
-mod demo;
-mod evaluate;
-mod experiment;
-mod expert;
-mod figures;
-mod imitate;
-mod overrides;
-mod plot;
-mod progress;
-mod replay;
-mod table;
-mod train_expert;
-mod train_repr;
-
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use irgail::{
+    bench_env, bench_repr, collect, demo, evaluate, experiment, figures, imitate, replay, table,
+    train_expert, train_repr, RobotArgs,
+};
 use irgail_robots::{Family, ObsMode, RobotConfig};
 
 #[derive(Parser)]
@@ -33,26 +19,6 @@ use irgail_robots::{Family, ObsMode, RobotConfig};
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
-}
-
-/// A robot instance on the command line.
-#[derive(clap::Args, Clone)]
-struct RobotArgs {
-    /// Robot family: inverted_pendulum, inverted_double_pendulum, hopper, walker2d, swimmer, half_cheetah.
-    #[arg(long)]
-    robot: Family,
-    /// Configuration as name=value factors relative to Gymnasium's robot, e.g. thigh_length=1.5.
-    #[arg(long, default_value = "")]
-    config: String,
-    /// Observation mode: angle (Gymnasium v5) or keypoint.
-    #[arg(long, default_value = "angle")]
-    obs: ObsMode,
-}
-
-impl RobotArgs {
-    fn robot_config(&self) -> Result<RobotConfig> {
-        Ok(RobotConfig::parse(self.robot, &self.config)?)
-    }
 }
 
 #[derive(Subcommand)]
