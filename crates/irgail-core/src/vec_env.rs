@@ -8,7 +8,7 @@
 //! `final_obs` (for bootstrapping a truncated episode). Environment `i` is seeded with `seed + i`
 //! by [`ThreadedVecEnv::reset`].
 use crate::fork_join::ForkJoin;
-use crate::{Env, EnvError, StepInfo};
+use crate::{Env, EnvError, Step, StepInfo};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -41,7 +41,7 @@ pub struct ThreadedVecEnv<E: Env> {
 }
 
 /// One env's share of a vectorised step: the env, its action, its result.
-type Slot<'a, E> = (&'a mut E, &'a [f64], Option<Result<EnvOut, EnvError>>);
+type Slot<'a, E, T> = (&'a mut E, &'a [f64], Option<T>);
 
 struct EnvOut {
     obs: Vec<f64>,
@@ -138,6 +138,49 @@ impl<E: Env> ThreadedVecEnv<E> {
     /// Steps every env with its row of `actions` (flat `[num_envs * act_dim]`), auto-resetting
     /// finished episodes (see the module docs).
     pub fn step(&mut self, actions: &[f64]) -> Result<VecStep, EnvError> {
+        self.check_actions(actions)?;
+        let n = self.envs.len();
+        let outs = self.map_envs(actions, &[], step_one);
+        let mut out = VecStep {
+            obs: Vec::with_capacity(n * self.obs_dim),
+            ..Default::default()
+        };
+        for o in outs {
+            let o = o.expect("no env is skipped")?;
+            out.obs.extend_from_slice(&o.obs);
+            out.rewards.push(o.reward);
+            out.terminated.push(o.terminated);
+            out.truncated.push(o.truncated);
+            out.final_obs.push(o.final_obs);
+            out.infos.push(o.info);
+        }
+        Ok(out)
+    }
+
+    /// Steps the envs whose `skip` entry is false (all when `skip` is empty) with their rows of
+    /// `actions`, **without** auto-reset: a finished env stays finished until the caller resets
+    /// it. Skipped envs give `None`. For front ends with other auto-reset rules (Gymnasium's
+    /// next-step mode in the Python package).
+    pub fn step_without_reset(
+        &mut self,
+        actions: &[f64],
+        skip: &[bool],
+    ) -> Result<Vec<Option<Step>>, EnvError> {
+        self.check_actions(actions)?;
+        if !skip.is_empty() && skip.len() != self.envs.len() {
+            return Err(EnvError::Backend(format!(
+                "skip mask has {} entries for {} envs",
+                skip.len(),
+                self.envs.len()
+            )));
+        }
+        self.map_envs(actions, skip, |e, a| e.step(a))
+            .into_iter()
+            .map(Option::transpose)
+            .collect()
+    }
+
+    fn check_actions(&self, actions: &[f64]) -> Result<(), EnvError> {
         let (n, dim) = (self.envs.len(), self.act_dim);
         if actions.len() != n * dim {
             return Err(EnvError::VecActionDim {
@@ -146,17 +189,31 @@ impl<E: Env> ThreadedVecEnv<E> {
                 got: actions.len(),
             });
         }
-        let outs: Vec<Result<EnvOut, EnvError>> = match &self.pool {
+        Ok(())
+    }
+
+    /// `f(env, its action row)` for every env not skipped, on the pool's threads; results in env
+    /// order.
+    fn map_envs<T: Send>(
+        &mut self,
+        actions: &[f64],
+        skip: &[bool],
+        f: impl Fn(&mut E, &[f64]) -> T + Sync,
+    ) -> Vec<Option<T>> {
+        let dim = self.act_dim;
+        let skipped = |i: usize| skip.get(i).copied().unwrap_or(false);
+        match &self.pool {
             None => self
                 .envs
                 .iter_mut()
                 .zip(actions.chunks(dim))
-                .map(|(e, a)| step_one(e, a))
+                .enumerate()
+                .map(|(i, (e, a))| (!skipped(i)).then(|| f(e, a)))
                 .collect(),
             Some(pool) => {
                 // Threads (the caller included) take envs one at a time from a shared counter, so
                 // a slower core or a costlier env (a reset, a contact-rich step) balances itself.
-                let slots: Vec<Mutex<Slot<'_, E>>> = self
+                let slots: Vec<Mutex<Slot<'_, E, T>>> = self
                     .envs
                     .iter_mut()
                     .zip(actions.chunks(dim))
@@ -166,35 +223,19 @@ impl<E: Env> ThreadedVecEnv<E> {
                 pool.run(&|_| loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(slot) = slots.get(i) else { break };
+                    if skipped(i) {
+                        continue;
+                    }
                     let mut guard = slot.lock().expect("each env is taken by one thread");
                     let (env, action, out) = &mut *guard;
-                    *out = Some(step_one(&mut **env, action));
+                    *out = Some(f(&mut **env, action));
                 });
                 slots
                     .into_iter()
-                    .map(|s| {
-                        s.into_inner()
-                            .expect("env lock")
-                            .2
-                            .expect("every env was stepped")
-                    })
+                    .map(|s| s.into_inner().expect("env lock").2)
                     .collect()
             }
-        };
-        let mut out = VecStep {
-            obs: Vec::with_capacity(n * self.obs_dim),
-            ..Default::default()
-        };
-        for o in outs {
-            let o = o?;
-            out.obs.extend_from_slice(&o.obs);
-            out.rewards.push(o.reward);
-            out.terminated.push(o.terminated);
-            out.truncated.push(o.truncated);
-            out.final_obs.push(o.final_obs);
-            out.infos.push(o.info);
         }
-        Ok(out)
     }
 }
 
@@ -237,6 +278,23 @@ mod tests {
             obs
         };
         assert_eq!(run(1), run(2));
+    }
+
+    #[test]
+    fn step_without_reset_skips_and_leaves_finished_envs_alone() {
+        for threads in [1, 2] {
+            let mut v =
+                ThreadedVecEnv::new(vec![PointMass::new(2), PointMass::new(9)], threads).unwrap();
+            v.reset(3);
+            let a = v.step_without_reset(&[0.5, 0.5], &[]).unwrap();
+            assert!(a.iter().all(|s| s.as_ref().is_some_and(|s| !s.done())));
+            // Env 1 skipped: only env 0 moves, and it reaches its limit of 2 steps.
+            let b = v.step_without_reset(&[0.5, 0.5], &[false, true]).unwrap();
+            assert!(b[0].as_ref().unwrap().truncated && b[1].is_none());
+            assert_eq!(v.envs()[0].elapsed(), 2, "not reset");
+            assert_eq!(v.envs()[1].elapsed(), 1, "not stepped");
+            assert!(v.step_without_reset(&[0.5, 0.5], &[true]).is_err());
+        }
     }
 
     #[test]

@@ -50,13 +50,14 @@ pub struct RobotState {
     pub qvel: Vec<f64>,
 }
 
-/// How a family's reset perturbs `init_qpos`/`init_qvel` (Gymnasium v5's `reset_model`).
-#[derive(Debug, Clone, Copy)]
-struct ResetNoise {
+/// How a family's reset perturbs `init_qpos`/`init_qvel` (Gymnasium v5's `reset_model`): qpos
+/// first, then qvel, each drawn for all coordinates at once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResetNoise {
     /// qpos += U(−scale, scale).
-    scale: f64,
+    pub scale: f64,
     /// qvel += scale·N(0, 1) when true, U(−scale, scale) otherwise.
-    normal_qvel: bool,
+    pub normal_qvel: bool,
 }
 
 fn reset_noise(family: Family) -> ResetNoise {
@@ -232,6 +233,11 @@ impl RobotEnv {
             qpos: self.init_qpos.clone(),
             qvel: vec![0.0; self.data.qvel().len()],
         }
+    }
+
+    /// The family's reset noise (what `reset` adds to [`RobotEnv::init_state`]).
+    pub fn reset_noise(&self) -> ResetNoise {
+        self.noise
     }
 
     /// The current state.

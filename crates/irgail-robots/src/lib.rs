@@ -20,7 +20,7 @@ pub mod sampling;
 mod task;
 
 pub use config::RobotConfig;
-pub use env::{ObsMode, RobotEnv, RobotState};
+pub use env::{ObsMode, ResetNoise, RobotEnv, RobotState};
 pub use error::RobotError;
 pub use family::{Family, ParamSpec};
 
