@@ -11,7 +11,7 @@ fn matrix<'py, T: numpy::Element>(
     v: Vec<T>,
     cols: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let rows = if cols == 0 { 0 } else { v.len() / cols };
+    let rows = v.len().checked_div(cols).unwrap_or(0);
     Ok(PyArray1::from_vec(py, v).reshape([rows, cols])?.into_any())
 }
 

@@ -23,6 +23,9 @@ type StepOut<'py> = (
     Bound<'py, PyArray2<bool>>,
 );
 
+/// A state as two arrays, `(qpos, qvel)`.
+type StateOut<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// `num_envs` robots of one family, any mix of configurations, stepped on `threads` threads.
 #[pyclass(module = "irgail._native", unsendable)]
 pub struct NativeVecEnv {
@@ -170,11 +173,7 @@ impl NativeVecEnv {
     }
 
     /// Env `i`'s current `(qpos, qvel)`.
-    fn state<'py>(
-        &self,
-        py: Python<'py>,
-        i: usize,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn state<'py>(&self, py: Python<'py>, i: usize) -> PyResult<StateOut<'py>> {
         let env = self.venv.envs().get(i).ok_or_else(|| {
             value(format!(
                 "env index {i} is out of range for {} envs",

@@ -93,7 +93,8 @@ class RobotVectorEnv(VectorEnv):
         return self._native.set_states(indices, qpos, qvel)
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+        if seed is None or isinstance(seed, (int, np.integer)):
+            super().reset(seed=seed)
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)):
