@@ -11,14 +11,13 @@ use pyo3::prelude::*;
 use pyo3::types::PyList;
 
 /// What one vectorised step gives Python: observations, rewards, the two flags, the instability
-/// flag, the reward terms' names, values and presence (`[num_envs, terms]`).
+/// flag, the reward terms' values and presence (`[num_envs, terms]`, columns as `term_names`).
 type StepOut<'py> = (
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<bool>>,
     Bound<'py, PyArray1<bool>>,
     Bound<'py, PyArray1<bool>>,
-    Vec<&'static str>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<bool>>,
 );
@@ -76,6 +75,11 @@ impl NativeVecEnv {
     #[getter]
     fn act_dim(&self) -> usize {
         self.venv.act_dim()
+    }
+    /// The reward terms' names: the columns of `step`'s terms.
+    #[getter]
+    fn term_names(&self) -> Vec<&'static str> {
+        self.names.clone()
     }
     /// Threads stepping the envs (the caller's included).
     #[getter]
@@ -166,7 +170,6 @@ impl NativeVecEnv {
             PyArray1::from_vec(py, term),
             PyArray1::from_vec(py, trunc),
             PyArray1::from_vec(py, unst),
-            self.names.clone(),
             PyArray1::from_vec(py, terms).reshape([n, k])?,
             PyArray1::from_vec(py, present).reshape([n, k])?,
         ))

@@ -31,17 +31,25 @@ ENV_IDS = {name: f"irgail/{cls}-v0" for name, cls in _FAMILIES}
 MAX_EPISODE_STEPS = 1000
 
 
-def draw_reset_state(np_random: np.random.Generator, native) -> tuple[np.ndarray, np.ndarray]:
-    """The start state of a new episode: `init_qpos` + U(-s, s) noise, then `init_qvel` (zero) +
-    U(-s, s) or s * N(0, 1) noise, drawn in Gymnasium v5's order from `np_random`."""
-    scale, normal_qvel = native.reset_noise
-    qpos = native.init_qpos + np_random.uniform(low=-scale, high=scale, size=native.nq)
-    init_qvel = np.zeros(native.nv)
-    if normal_qvel:
-        qvel = init_qvel + np_random.standard_normal(native.nv) * scale
-    else:
-        qvel = init_qvel + np_random.uniform(low=-scale, high=scale, size=native.nv)
-    return qpos, qvel
+class ResetNoise:
+    """A robot's start state and its family's reset noise, read once from the Rust env."""
+
+    def __init__(self, native):
+        self.scale, self.normal_qvel = native.reset_noise
+        self.init_qpos = native.init_qpos
+        self.init_qvel = np.zeros(native.nv)
+        self.nq, self.nv = native.nq, native.nv
+
+    def draw(self, np_random: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """The start state of a new episode: `init_qpos` + U(-s, s), then `init_qvel` (zero) +
+        U(-s, s) or s * N(0, 1), drawn in Gymnasium v5's order from `np_random`."""
+        s = self.scale
+        qpos = self.init_qpos + np_random.uniform(low=-s, high=s, size=self.nq)
+        if self.normal_qvel:
+            qvel = self.init_qvel + np_random.standard_normal(self.nv) * s
+        else:
+            qvel = self.init_qvel + np_random.uniform(low=-s, high=s, size=self.nv)
+        return qpos, qvel
 
 
 class RobotEnv(gymnasium.Env):
@@ -60,6 +68,7 @@ class RobotEnv(gymnasium.Env):
 
     def __init__(self, family: str, config: Any = None, obs: str = "angle", render_mode: str | None = None):
         self._native = _native.NativeEnv(family, config, obs)
+        self._noise = ResetNoise(self._native)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r} is not supported; valid: rgb_array or None")
         self.render_mode = render_mode
@@ -88,11 +97,11 @@ class RobotEnv(gymnasium.Env):
 
     @property
     def init_qpos(self) -> np.ndarray:
-        return self._native.init_qpos
+        return self._noise.init_qpos.copy()
 
     @property
     def init_qvel(self) -> np.ndarray:
-        return np.zeros(self._native.nv)
+        return self._noise.init_qvel.copy()
 
     @property
     def native(self):
@@ -105,7 +114,7 @@ class RobotEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        qpos, qvel = draw_reset_state(self.np_random, self._native)
+        qpos, qvel = self._noise.draw(self.np_random)
         return self._native.set_state(qpos, qvel), {}
 
     def step(self, action):

@@ -17,7 +17,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _native
-from .envs import _FAMILIES, draw_reset_state
+from .envs import _FAMILIES, ResetNoise
 
 
 class RobotVectorEnv(VectorEnv):
@@ -59,6 +59,8 @@ class RobotVectorEnv(VectorEnv):
         self._native = _native.NativeVecEnv(family, configs, obs, threads)
         # One single env per robot for the reset noise and the spaces (they are never stepped).
         self._singles = [_native.NativeEnv(family, c, obs) for c in configs]
+        self._noise = [ResetNoise(s) for s in self._singles]
+        self._term_names = list(self._native.term_names)
         self.num_envs = self._native.num_envs
         first = self._singles[0]
         self.single_observation_space = spaces.Box(-np.inf, np.inf, shape=(first.obs_dim,), dtype=np.float64)
@@ -87,7 +89,7 @@ class RobotVectorEnv(VectorEnv):
         return self._np_randoms[i]
 
     def _reset_envs(self, indices: list[int]) -> np.ndarray:
-        states = [draw_reset_state(self._rng(i), self._singles[i]) for i in indices]
+        states = [self._noise[i].draw(self._rng(i)) for i in indices]
         qpos = np.stack([q for q, _ in states])
         qvel = np.stack([v for _, v in states])
         return self._native.set_states(indices, qpos, qvel)
@@ -113,6 +115,7 @@ class RobotVectorEnv(VectorEnv):
             if seeds[i] is not None:
                 self._np_randoms[i], _ = seeding.np_random(seeds[i])
         if indices:
+            self._obs = self._obs.copy()
             self._obs[indices] = self._reset_envs(indices)
         self._autoreset[mask] = False
         return self._obs.copy(), {}
@@ -122,22 +125,23 @@ class RobotVectorEnv(VectorEnv):
         if actions.shape != self.action_space.shape:
             raise ValueError(f"actions must have shape {self.action_space.shape}, got {actions.shape}")
         skip = self._autoreset.copy()
-        obs, rewards, terminated, truncated, unstable, names, terms, present = self._native.step(actions, skip)
+        obs, rewards, terminated, truncated, unstable, terms, present = self._native.step(actions, skip)
         indices = np.flatnonzero(skip).tolist()
         if indices:
             obs[indices] = self._reset_envs(indices)
         self._obs = obs
         self._autoreset = terminated | truncated
+        # `obs` is a fresh array each step: handed out without a copy.
         infos: dict[str, Any] = {}
         stepped = ~skip
-        for j, name in enumerate(names):
+        for j, name in enumerate(self._term_names):
             if present[:, j].any():
                 infos[name] = terms[:, j]
                 infos[f"_{name}"] = present[:, j]
         if stepped.any():
             infos["unstable"] = unstable
             infos["_unstable"] = stepped
-        return obs.copy(), rewards, terminated, truncated, infos
+        return obs, rewards, terminated, truncated, infos
 
     def close_extras(self, **kwargs: Any) -> None:
         pass
