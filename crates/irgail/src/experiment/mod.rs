@@ -23,13 +23,15 @@
 //!    R_ref the target's own expert and, as in the paper, the pooled demonstrations; mean ± std
 //!    over seeds and targets.
 pub mod budget;
+pub mod executor;
+pub mod jobs;
 pub mod results;
 pub mod settings;
 
-use crate::collect::{self, CollectArgs};
+use crate::collect;
 use crate::imitate::{self, ImitateArgs, Method};
 use crate::train_expert::{self, TrainExpertArgs};
-use crate::train_repr::{self, TrainReprArgs};
+
 use crate::RobotArgs;
 use anyhow::{bail, Context, Result};
 use budget::{Budget, Plan};
@@ -78,6 +80,32 @@ pub struct ExperimentArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Write `plan.json` (every job: id, stage, command, inputs, outputs, dependencies, cost)
+    /// and stop.
+    #[arg(long)]
+    pub plan: bool,
+    /// Run this one job of the experiment in `--out` (ids as in `plan.json`; its dependencies
+    /// must be done). The setup is read from `--out`'s experiment.json.
+    #[arg(long, value_name = "ID")]
+    pub job: Option<String>,
+    /// Print every job's state (done, failed, started, pending) and stop.
+    #[arg(long)]
+    pub status: bool,
+    /// Run up to N ready jobs at once, each in its own process (local executor).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub jobs: u64,
+    /// Where jobs run: here (local) or as Slurm job arrays, one per stage (slurm).
+    #[arg(long, default_value = "local")]
+    pub executor: executor::Executor,
+    /// With --executor slurm: write the sbatch scripts and print the commands, submit nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// With --executor slurm: the partition (default: the cluster's default).
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// With --executor slurm: CPUs per task.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub cpus_per_task: u64,
 }
 
 impl Default for ExperimentArgs {
@@ -93,6 +121,14 @@ impl Default for ExperimentArgs {
             targets: None,
             variants: Vec::new(),
             quiet: false,
+            plan: false,
+            job: None,
+            status: false,
+            jobs: 1,
+            executor: executor::Executor::Local,
+            dry_run: false,
+            partition: None,
+            cpus_per_task: 1,
         }
     }
 }
@@ -287,9 +323,9 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
     Ok(())
 }
 
-/// Runs (or resumes) the experiment; returns its results.
-pub fn run(args: &ExperimentArgs) -> Result<Results> {
-    let started = Instant::now();
+/// The experiment's folder and setup: `experiment.json` written, or checked against the options
+/// when it exists.
+pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
     let out = args.out.clone().unwrap_or_else(|| default_out(args));
     let s = setup(args)?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
@@ -312,6 +348,26 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
     } else {
         write_json(&setup_path, &s)?;
     }
+    Ok((out, s))
+}
+
+/// The setup of an existing experiment folder (for `--job`, `--status`).
+pub fn load_setup(out: &Path) -> Result<Setup> {
+    let path = out.join("experiment.json");
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "{} not found: --job and --status need an experiment folder made by `irgail experiment` (or --plan)",
+            path.display()
+        )
+    })?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{} is not an experiment setup", path.display()))
+}
+
+/// Runs (or resumes) the experiment; returns its results.
+pub fn run(args: &ExperimentArgs) -> Result<Results> {
+    let started = Instant::now();
+    let (out, s) = prepare(args)?;
     let p = &s.plan;
     let n_targets = s.interpolation.len() + s.extrapolation.len();
     let n_runs = n_targets * s.variants.len() * s.seeds as usize;
@@ -333,103 +389,30 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
         overall.set_message(msg);
     };
     let result = (|| -> Result<Results> {
-        // Experts.
-        let expert_dirs: Vec<PathBuf> = (0..p.experts)
-            .map(|i| out.join("experts").join(format!("expert_{i}")))
-            .collect();
-        for (i, (config, dir)) in s.experts.iter().zip(&expert_dirs).enumerate() {
-            say(format!(
-                "stage 1/5: expert {}/{} ({config})",
-                i + 1,
-                p.experts
-            ));
-            expert(&s, config, 100 + i as u64, dir, args.quiet, &overall)?;
-        }
-        // The targets' own experts (the per-target reference).
-        let mut k = 0;
-        for mode in [Mode::Interpolation, Mode::Extrapolation] {
-            for (t, config) in s.targets(mode).iter().enumerate() {
-                say(format!(
-                    "stage 2/5: reference expert on {} target {} ({config})",
-                    mode.key(),
-                    t + 1
-                ));
-                let dir = reference_dir(&out, mode, t);
-                expert(&s, config, 300 + k, &dir, args.quiet, &overall)?;
-                k += 1;
-            }
-        }
-        // Data.
-        let data = out.join("data");
-        let files = ["demos", "repr", "negatives"].map(|f| data.join(format!("{f}.safetensors")));
-        if !files.iter().all(|f| f.exists()) {
-            say("stage 3/5: collecting demonstrations and representation data".into());
-            let a = CollectArgs {
-                robot: s.family,
-                obs: s.obs,
-                experts: expert_dirs.clone(),
-                out: data.clone(),
-                trajectories: p.trajectories,
-                random_robots: p.random_robots,
-                random_steps: p.random_steps,
-                space_robots: s.settings.data.space_robot_count(),
-                expert_repr_steps: p.expert_repr_steps,
-                negative_steps: p.negative_steps,
-                seed: 0,
-            };
-            collect::run(&a)?;
-        }
-        // Representations: one per seed for each variant that uses one.
-        for seed in 1..=s.seeds {
-            for v in &s.variants {
-                let Some(name) = v.repr() else { continue };
-                let dir = repr_dir(&out, name, seed);
-                if dir.join("repr.json").exists() {
-                    continue;
-                }
-                say(format!("stage 4/5: representation '{name}', seed {seed}"));
-                let a = TrainReprArgs {
-                    data: data.clone(),
-                    out: dir,
-                    sets: repr_sets(&s, name),
-                    seed,
-                    checkpoint_every: 500,
-                    quiet: args.quiet,
-                };
-                train_repr::run(&a)?;
-            }
-        }
-        // Reference returns (written to reference.json, read back with the runs below).
-        reference(&out, &s)?;
-        // Imitation runs, seed by seed: a stopped experiment has every cell for its first seeds.
-        let mut k = 0;
-        for seed in 1..=s.seeds {
-            for mode in [Mode::Interpolation, Mode::Extrapolation] {
-                for (t, target) in s.targets(mode).iter().enumerate() {
-                    for &v in &s.variants {
-                        k += 1;
-                        say(format!(
-                            "stage 5/5: run {k}/{n_runs}: {} on {} target {} ({target}), seed {seed}",
-                            v.label(),
-                            mode.key(),
-                            t + 1
-                        ));
-                        let a = run_args(&out, &s, mode, t, v, seed, args.quiet);
-                        imitate::train(&a, Some(&overall))?;
-                    }
-                }
-            }
+        let all = jobs::jobs(&out, &s);
+        let n_jobs = all.len();
+        for (k, job) in all.iter().enumerate() {
+            say(format!("job {}/{n_jobs}: {}", k + 1, job.id));
+            jobs::run_job(&out, &s, job, args.quiet, &overall)?;
         }
         overall.finish_and_clear();
-        let mut results = partial_results(&out)?.context("reference.json vanished")?;
+        let mut results = write_results(&out)?;
         results.wall_seconds = started.elapsed().as_secs_f64();
         write_json(&out.join("results.json"), &results)?;
-        let table = crate::table::markdown(std::slice::from_ref(&results));
-        irgail_learn::checkpoint::write_atomic(&out.join("table.md"), table.as_bytes())?;
         Ok(results)
     })();
     crate::progress::set_multi(None);
     result
+}
+
+/// Writes `results.json` and `table.md` from the finished runs (`table.md` last: the results
+/// job's completion marker).
+fn write_results(out: &Path) -> Result<Results> {
+    let results = partial_results(out)?.context("reference.json vanished")?;
+    write_json(&out.join("results.json"), &results)?;
+    let table = crate::table::markdown(std::slice::from_ref(&results));
+    irgail_learn::checkpoint::write_atomic(&out.join("table.md"), table.as_bytes())?;
+    Ok(results)
 }
 
 /// The directory of one imitation run.
@@ -626,9 +609,36 @@ fn reference(out: &Path, s: &Setup) -> Result<Reference> {
     Ok(r)
 }
 
-/// `irgail experiment`: runs it and prints the table.
+/// `irgail experiment`: runs it (or plans it, runs one job, reports its jobs' states, submits
+/// it to Slurm) and prints the table.
 pub fn main(args: &ExperimentArgs) -> Result<()> {
-    let r = run(args)?;
+    if let Some(id) = &args.job {
+        let out = args
+            .out
+            .clone()
+            .context("--job needs --out (the experiment folder)")?;
+        return executor::run_one(&out, id, args.quiet);
+    }
+    if args.status {
+        let out = args.out.clone().unwrap_or_else(|| default_out(args));
+        return executor::print_status(&out);
+    }
+    if args.plan {
+        let (out, s) = prepare(args)?;
+        let path = executor::write_plan(&out, &s)?;
+        println!("{}", path.display());
+        return Ok(());
+    }
+    if args.executor == executor::Executor::Slurm {
+        let (out, s) = prepare(args)?;
+        return executor::submit_slurm(&out, &s, args);
+    }
+    let r = if args.jobs > 1 {
+        let (out, s) = prepare(args)?;
+        executor::run_parallel(&out, &s, args.jobs as usize, args.quiet)?
+    } else {
+        run(args)?
+    };
     println!("{}", crate::table::markdown(std::slice::from_ref(&r)));
     println!(
         "{} {} budget {}: {} runs in {:.0} s; results in {}",
