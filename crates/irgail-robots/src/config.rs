@@ -49,6 +49,7 @@ impl RobotConfig {
     pub fn parse(family: Family, text: &str) -> Result<Self, RobotError> {
         let params = family.params();
         let mut values = vec![1.0; params.len()];
+        let mut given: Vec<Option<f64>> = vec![None; params.len()];
         let example = format!("{}=1.5", params[0].name);
         for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let bad = || RobotError::BadConfigItem {
@@ -65,6 +66,14 @@ impl RobotConfig {
                     name: name.trim().to_string(),
                     valid: family.param_names(),
                 })?;
+            if let Some(first) = given[index] {
+                return Err(RobotError::RepeatedParam {
+                    name: params[index].name.to_string(),
+                    first,
+                    second: value,
+                });
+            }
+            given[index] = Some(value);
             values[index] = value;
         }
         Self::new(family, values)
@@ -138,6 +147,15 @@ impl std::fmt::Display for RobotConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_parameter_named_twice_is_an_error() {
+        let e = RobotConfig::parse(Family::InvertedPendulum, "gear=1.0,gear=1.5").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "parameter 'gear' is given twice (values 1 and 1.5); name each parameter once"
+        );
+    }
 
     #[test]
     fn parse_round_trips_and_defaults_to_one() {

@@ -23,6 +23,18 @@ pub enum RobotError {
         /// The valid names, comma separated.
         valid: String,
     },
+    /// The same parameter named twice in one configuration.
+    #[error(
+        "parameter '{name}' is given twice (values {first} and {second}); name each parameter once"
+    )]
+    RepeatedParam {
+        /// The name.
+        name: String,
+        /// Its first value.
+        first: f64,
+        /// Its second value.
+        second: f64,
+    },
     /// A parameter value outside the family's configuration space (or not a number).
     #[error("{family}.{param} = {value} is outside the configuration space [{low}, {high}]")]
     OutOfRange {

@@ -11,16 +11,16 @@ use std::time::Instant;
 #[derive(clap::Args)]
 pub struct BenchEnvArgs {
     /// Env steps per measurement.
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 20_000)]
     pub steps: usize,
     /// Repeats; the median is reported.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 5)]
     pub repeats: usize,
     /// Robots (default: all six).
     #[arg(long, value_delimiter = ',')]
     pub robots: Vec<Family>,
     /// Envs in the vectorised measurement.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 8)]
     pub vec_envs: usize,
 }
 

@@ -13,10 +13,10 @@ pub struct BenchReprArgs {
     #[arg(long)]
     pub data: PathBuf,
     /// Steps per measurement.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 200)]
     pub steps: usize,
     /// Repeats; the median is reported.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 3)]
     pub repeats: usize,
 }
 

@@ -38,13 +38,13 @@ pub struct CollectArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Demonstration episodes in total.
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 32)]
     pub trajectories: usize,
     /// Robots sampled in B for random rollouts.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 16)]
     pub random_robots: usize,
     /// Random-policy steps per robot.
-    #[arg(long, default_value_t = 4000)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 4000)]
     pub random_steps: usize,
     /// More random-policy robots, drawn uniformly from the whole configuration space (not only
     /// B; a deviation from the paper, which samples them in B), `--random-steps` each.
@@ -54,7 +54,7 @@ pub struct CollectArgs {
     #[arg(long, default_value_t = 2000)]
     pub expert_repr_steps: usize,
     /// Random-policy steps on each expert's robot, for TPIL's negatives (negatives.safetensors).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 2000)]
     pub negative_steps: usize,
     /// Seed of sampling, resets and actions.
     #[arg(long, default_value_t = 0)]

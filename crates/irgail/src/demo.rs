@@ -10,7 +10,7 @@ use rand::SeedableRng;
 #[derive(clap::Args)]
 pub struct DemoArgs {
     /// Episodes per robot instance.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 10)]
     pub episodes: usize,
     /// Seed of the reset noise (env i gets seed + i) and of the random actions.
     #[arg(long, default_value_t = 0)]

@@ -21,7 +21,7 @@ pub struct EvaluateArgs {
     #[arg(long)]
     pub obs: Option<ObsMode>,
     /// Episodes.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 10)]
     pub episodes: usize,
     /// Use the mean action instead of sampling.
     #[arg(long)]

@@ -74,7 +74,7 @@ pub struct ImitateArgs {
     #[arg(long)]
     pub repr: Option<PathBuf>,
     /// Environment steps on the target.
-    #[arg(long, default_value_t = 1_000_000)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..), default_value_t = 1_000_000)]
     pub steps: u64,
     /// Seed.
     #[arg(long, default_value_t = 1)]
@@ -96,10 +96,10 @@ pub struct ImitateArgs {
     #[arg(long, default_value = "sample")]
     pub latent: LatentInput,
     /// Evaluation episodes of the final policy (deterministic).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 10)]
     pub eval_episodes: usize,
     /// Iterations between checkpoints.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 10)]
     pub checkpoint_every: usize,
     /// No progress bar.
     #[arg(long)]

@@ -21,7 +21,7 @@ pub struct TrainExpertArgs {
     #[command(flatten)]
     pub robot: RobotArgs,
     /// Environment steps.
-    #[arg(long, default_value_t = 1_000_000)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..), default_value_t = 1_000_000)]
     pub steps: u64,
     /// Seed of weights, actions, minibatches and resets.
     #[arg(long, default_value_t = 1)]
@@ -39,7 +39,7 @@ pub struct TrainExpertArgs {
     #[arg(long = "set")]
     pub sets: Vec<String>,
     /// Updates between checkpoints.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 10)]
     pub checkpoint_every: usize,
     /// No progress bar (a line per checkpoint instead).
     #[arg(long)]

@@ -30,7 +30,7 @@ pub struct TrainReprArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Steps between checkpoints.
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 500)]
     pub checkpoint_every: usize,
     /// No progress bar.
     #[arg(long)]

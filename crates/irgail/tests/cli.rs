@@ -218,3 +218,128 @@ fn experiment_refuses_bad_settings_and_targets_before_running() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Zero counts are refused with the argument's name, for every command that takes one; a
+/// parameter given twice is refused.
+#[test]
+fn zero_counts_and_repeated_parameters_are_refused() {
+    let cases: &[&[&str]] = &[
+        &["evaluate", "--policy", "x", "--episodes", "0"],
+        &[
+            "train-expert",
+            "--robot",
+            "hopper",
+            "--steps",
+            "0",
+            "--out",
+            "x",
+        ],
+        &[
+            "train-expert",
+            "--robot",
+            "hopper",
+            "--checkpoint-every",
+            "0",
+            "--out",
+            "x",
+        ],
+        &[
+            "imitate", "--method", "gail", "--robot", "hopper", "--data", "x", "--steps", "0",
+            "--out", "x",
+        ],
+        &[
+            "imitate",
+            "--method",
+            "gail",
+            "--robot",
+            "hopper",
+            "--data",
+            "x",
+            "--eval-episodes",
+            "0",
+            "--out",
+            "x",
+        ],
+        &[
+            "collect",
+            "--robot",
+            "hopper",
+            "--experts",
+            "x",
+            "--out",
+            "x",
+            "--trajectories",
+            "0",
+        ],
+        &[
+            "collect",
+            "--robot",
+            "hopper",
+            "--experts",
+            "x",
+            "--out",
+            "x",
+            "--random-robots",
+            "0",
+        ],
+        &[
+            "collect",
+            "--robot",
+            "hopper",
+            "--experts",
+            "x",
+            "--out",
+            "x",
+            "--random-steps",
+            "0",
+        ],
+        &[
+            "collect",
+            "--robot",
+            "hopper",
+            "--experts",
+            "x",
+            "--out",
+            "x",
+            "--negative-steps",
+            "0",
+        ],
+        &[
+            "train-repr",
+            "--data",
+            "x",
+            "--out",
+            "x",
+            "--checkpoint-every",
+            "0",
+        ],
+        &["demo", "--episodes", "0"],
+        &["experiment", "--seeds", "0"],
+        &["experiment", "--jobs", "0"],
+        &["experiment", "--cpus-per-task", "0"],
+        &["bench", "env", "--steps", "0"],
+        &["bench", "env", "--vec-envs", "0"],
+        &["render", "--policy", "x", "--frames", "0", "--out", "x.png"],
+    ];
+    for args in cases {
+        let zero = args.iter().position(|a| *a == "0").unwrap();
+        let flag = args[zero - 1];
+        let o = irgail(args);
+        assert!(!o.status.success(), "{args:?} was accepted");
+        let err = stderr(&o);
+        assert!(
+            err.contains("invalid value '0' for") && err.contains(flag),
+            "{args:?}: {err}"
+        );
+    }
+    fails_with(
+        &[
+            "mjcf",
+            "--robot",
+            "inverted_pendulum",
+            "--config",
+            "gear=1.0,gear=1.5",
+        ],
+        "parameter 'gear' is given twice (values 1 and 1.5)",
+    );
+}

@@ -115,7 +115,8 @@ pub fn state(out: &Path, job: &Job) -> State {
     }
     match std::fs::read_to_string(exit_path(out, &job.id)) {
         Ok(code) if code.trim() != "0" => State::Failed(code.trim().to_string()),
-        Ok(_) => State::Failed("0 but no completion marker".into()),
+        // Finished once, its output removed since: to be run again.
+        Ok(_) => State::Pending,
         Err(_) if log_path(out, &job.id).exists() => State::Started,
         Err(_) => State::Pending,
     }

@@ -57,7 +57,7 @@ pub struct ExperimentArgs {
     #[arg(long, default_value = "smoke")]
     pub budget: Budget,
     /// Imitation seeds per (variant, target): 1..=K.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..), default_value_t = 3)]
     pub seeds: u64,
     /// Output directory (default runs/experiment/<robot>_<obs>_<budget>).
     #[arg(long)]

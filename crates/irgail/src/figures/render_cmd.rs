@@ -21,10 +21,10 @@ pub struct RenderArgs {
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// Frames of the filmstrip.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 6)]
     pub frames: usize,
     /// Environment steps between frames.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 20)]
     pub every: usize,
     /// Reset seed of the rollout.
     #[arg(long, default_value_t = 0)]
