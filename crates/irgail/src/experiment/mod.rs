@@ -408,7 +408,14 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
 /// Writes `results.json` and `table.md` from the finished runs (`table.md` last: the results
 /// job's completion marker).
 fn write_results(out: &Path) -> Result<Results> {
-    let results = partial_results(out)?.context("reference.json vanished")?;
+    let mut results = partial_results(out)?.context("reference.json vanished")?;
+    // Wall time since the experiment was set up (the executors that time themselves overwrite
+    // it with their own measurement).
+    results.wall_seconds = std::fs::metadata(out.join("experiment.json"))
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| t.elapsed().ok())
+        .map_or(0.0, |d| d.as_secs_f64());
     write_json(&out.join("results.json"), &results)?;
     let table = crate::table::markdown(std::slice::from_ref(&results));
     irgail_learn::checkpoint::write_atomic(&out.join("table.md"), table.as_bytes())?;
