@@ -20,14 +20,8 @@ import numpy as np
 
 import irgail
 
-GYM_IDS = {
-    "inverted_pendulum": "InvertedPendulum-v5",
-    "inverted_double_pendulum": "InvertedDoublePendulum-v5",
-    "hopper": "Hopper-v5",
-    "walker2d": "Walker2d-v5",
-    "swimmer": "Swimmer-v5",
-    "half_cheetah": "HalfCheetah-v5",
-}
+# Gymnasium's id of each family (Hopper-v5, ...), as irgail names it.
+GYM_IDS = {name: f["gym_id"] for name, f in irgail.families().items()}
 
 
 def time_single(env, actions) -> float:

@@ -16,6 +16,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _native
+from ._robot import RobotInfo
 
 # (family name, Gymnasium class name) -> registered as irgail/<Class>-v0.
 _FAMILIES = [
@@ -52,7 +53,7 @@ class ResetNoise:
         return qpos, qvel
 
 
-class RobotEnv(gymnasium.Env):
+class RobotEnv(RobotInfo, gymnasium.Env):
     """One robot instance of a family.
 
     Args:
@@ -78,19 +79,7 @@ class RobotEnv(gymnasium.Env):
             low=self._native.act_low.astype(np.float32), high=self._native.act_high.astype(np.float32), dtype=np.float32
         )
 
-    # Gymnasium MujocoEnv-style attributes.
-    @property
-    def family(self) -> str:
-        return self._native.family
-
-    @property
-    def config(self) -> dict[str, float]:
-        return self._native.config
-
-    @property
-    def obs_mode(self) -> str:
-        return self._native.obs_mode
-
+    # Gymnasium MujocoEnv-style attributes (family, config, obs_mode: RobotInfo).
     @property
     def dt(self) -> float:
         return self._native.dt

@@ -10,9 +10,10 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _native
+from ._robot import RobotInfo
 
 
-class Policy:
+class Policy(RobotInfo):
     """A trained policy with its frozen observation normalisation.
 
     `predict(observation, state=None, episode_start=None, deterministic=False)` returns
@@ -27,19 +28,6 @@ class Policy:
         env = _native.NativeEnv(self._native.family, self._native.config, self._native.obs_mode)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(env.obs_dim,), dtype=np.float64)
         self.action_space = spaces.Box(env.act_low.astype(np.float32), env.act_high.astype(np.float32), dtype=np.float32)
-
-    @property
-    def family(self) -> str:
-        return self._native.family
-
-    @property
-    def config(self) -> dict[str, float]:
-        """The robot the policy was trained on."""
-        return self._native.config
-
-    @property
-    def obs_mode(self) -> str:
-        return self._native.obs_mode
 
     def predict(
         self,
