@@ -1,0 +1,162 @@
+//! TPIL on a toy family: point masses whose motors differ (gear 0.6 and 1.6) demonstrate; the
+//! learner drives a third one (gear 1.0) with the discriminator's domain head, gradient reversal
+//! and random-policy negatives, and no reward. It must reach most of the target's own expert
+//! return.
+use candle_core::Device;
+use irgail_core::{BoxSpace, Env, EnvError, Step, StepInfo};
+use irgail_learn::imitation::{DiscConfig, Discriminator, ExpertData, Featurizer, Imitator};
+use irgail_learn::ppo::{evaluate, Ppo, PpoConfig};
+use rand::{Rng, SeedableRng};
+
+/// A 1-D point mass with a motor of gear `g`: v += g·clip(a, −1, 1)·dt, x += v·dt; reward
+/// 1 − x² − 0.1·v²; terminates at |x| > 2, truncated after 50 steps; reset x ~ U(−1, 1).
+struct GearedMass {
+    gear: f64,
+    x: f64,
+    v: f64,
+    t: usize,
+    rng: rand_pcg::Pcg64,
+    obs: BoxSpace,
+    act: BoxSpace,
+}
+
+impl GearedMass {
+    fn new(gear: f64) -> Self {
+        Self {
+            gear,
+            x: 0.0,
+            v: 0.0,
+            t: 0,
+            rng: rand_pcg::Pcg64::seed_from_u64(0),
+            obs: BoxSpace::unbounded(2),
+            act: BoxSpace::new(vec![-1.0], vec![1.0]),
+        }
+    }
+}
+
+impl Env for GearedMass {
+    fn observation_space(&self) -> &BoxSpace {
+        &self.obs
+    }
+    fn action_space(&self) -> &BoxSpace {
+        &self.act
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        if let Some(s) = seed {
+            self.rng = rand_pcg::Pcg64::seed_from_u64(s);
+        }
+        (self.x, self.v, self.t) = (self.rng.random_range(-1.0..1.0), 0.0, 0);
+        vec![self.x, self.v]
+    }
+    fn step(&mut self, a: &[f64]) -> Result<Step, EnvError> {
+        irgail_core::error::check_action(a, 1)?;
+        self.v += self.gear * a[0].clamp(-1.0, 1.0) * 0.1;
+        self.x += self.v * 0.1;
+        self.t += 1;
+        let reward = 1.0 - self.x * self.x - 0.1 * self.v * self.v;
+        Ok(Step {
+            obs: vec![self.x, self.v],
+            reward,
+            terminated: self.x.abs() > 2.0,
+            truncated: self.t >= 50,
+            info: StepInfo::default(),
+        })
+    }
+}
+
+/// The expert of gear `g`: the force −2x − 3v through its own motor.
+fn expert(g: f64) -> impl FnMut(&[f64]) -> f64 {
+    move |o: &[f64]| ((-2.0 * o[0] - 3.0 * o[1]) / g).clamp(-1.0, 1.0)
+}
+
+/// Mean return over 20 episodes (reset seeds 100..120) of `act` on gear `g`; its rows go to
+/// `data` with domain label `domain`.
+fn roll(g: f64, act: &mut dyn FnMut(&[f64]) -> f64, domain: u32, data: &mut ExpertData) -> f64 {
+    let mut env = GearedMass::new(g);
+    let mut total = 0.0;
+    for ep in 0..20 {
+        let mut obs = env.reset(Some(100 + ep));
+        loop {
+            let a = act(&obs);
+            let s = env.step(&[a]).unwrap();
+            data.s.extend(obs.iter().map(|&x| x as f32));
+            data.a.push(a as f32);
+            data.c.push(g as f32);
+            data.domain.push(domain);
+            total += s.reward;
+            let done = s.done();
+            obs = s.obs;
+            if done {
+                break;
+            }
+        }
+    }
+    total / 20.0
+}
+
+#[test]
+fn tpil_imitates_other_motors_experts_on_the_point_mass() {
+    irgail_learn::single_threaded_numerics();
+    let (mut demos, mut negatives, mut sink) = Default::default();
+    for (domain, g) in [0.6, 1.6].into_iter().enumerate() {
+        roll(g, &mut expert(g), domain as u32, &mut demos);
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(domain as u64);
+        roll(
+            g,
+            &mut |_| rng.random_range(-1.0..1.0),
+            domain as u32,
+            &mut negatives,
+        );
+    }
+    let r_expert = roll(1.0, &mut expert(1.0), 2, &mut sink);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
+    let r_random = roll(1.0, &mut |_| rng.random_range(-1.0..1.0), 2, &mut sink);
+    let cfg = PpoConfig {
+        num_envs: 4,
+        num_steps: 128,
+        num_minibatches: 8,
+        env_threads: 2,
+        ..PpoConfig::default()
+    };
+    let envs = (0..4).map(|_| GearedMass::new(1.0)).collect();
+    let ppo = Ppo::new(cfg, envs, 60_000, 1, &Device::Cpu).unwrap();
+    let mut drng = rand_pcg::Pcg32::seed_from_u64(1);
+    // Three domains: the two experts' motors and the learner's.
+    let disc = Discriminator::new(DiscConfig::default(), 3, 3, &mut drng, &Device::Cpu).unwrap();
+    let feat = Featurizer::Raw {
+        obs_dim: 2,
+        act_dim: 1,
+    };
+    let mut im = Imitator::new(
+        ppo,
+        disc,
+        feat,
+        &demos,
+        Some(&negatives),
+        vec![1.0],
+        2,
+        Ok(1),
+    )
+    .unwrap();
+    let mut domain_loss = Vec::new();
+    while !im.ppo.finished() {
+        domain_loss.push(im.iteration().unwrap().disc.domain_loss);
+    }
+    let mut env = GearedMass::new(1.0);
+    let norm = Some(&im.ppo.state.obs_norm);
+    let r = evaluate(&im.ppo.policy, norm, &mut env, 20, 100, true)
+        .unwrap()
+        .return_mean_std()
+        .0;
+    let score = (r - r_random) / (r_expert - r_random);
+    eprintln!(
+        "TPIL on the geared point mass: learner {r:.2}, target expert {r_expert:.2}, random {r_random:.2}, normalised {score:.3}; domain loss first {:.3}, last {:.3}",
+        domain_loss[0],
+        domain_loss[domain_loss.len() - 1]
+    );
+    assert!(
+        domain_loss.iter().all(|l| l.is_finite() && *l > 0.0),
+        "the domain head was trained"
+    );
+    assert!(score > 0.8, "normalised return {score:.3}");
+}
