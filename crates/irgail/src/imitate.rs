@@ -15,7 +15,7 @@ use irgail_core::dataset::{self, DatasetHeader, Transitions};
 use irgail_core::Env;
 use irgail_learn::imitation::trainer::IterationStats;
 use irgail_learn::imitation::{
-    DiscConfig, Discriminator, ExpertData, Featurizer, Imitator, ImitatorState,
+    DiscConfig, Discriminator, ExpertData, Features, Featurizer, Imitator, ImitatorState,
 };
 use irgail_learn::ppo::{evaluate, Ppo, PpoState};
 use irgail_learn::repr::ReprModel;
@@ -25,28 +25,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The imitation methods.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    /// GAIL on raw (s, a), demonstrations pooled from all robots.
-    Gail,
-    /// Third-person imitation: domain-confused features (gradient reversal), random-policy
-    /// negatives from the expert robots.
-    Tpil,
-    /// IR-GAIL: a discriminator on (z_s, z_a) from a frozen representation module.
-    Irgail,
-}
-
-impl std::fmt::Display for Method {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Method::Gail => "gail",
-            Method::Tpil => "tpil",
-            Method::Irgail => "irgail",
-        })
-    }
-}
+pub use irgail_learn::imitation::Method;
 
 /// What IR-GAIL's discriminator sees of the encoders.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -61,7 +40,7 @@ pub enum LatentInput {
 /// Options of `irgail imitate`.
 #[derive(clap::Args, Clone)]
 pub struct ImitateArgs {
-    /// Method.
+    /// Method: gail, tpil or irgail (what each needs: irgail_learn::imitation::method).
     #[arg(long)]
     pub method: Method,
     /// The target robot (the learner's).
@@ -256,15 +235,16 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
     let (demos, header) = load_data(&args.data.join("demos.safetensors"), family, obs)?;
     let n_experts = header.robots.len() as u32;
     let expert = expert_data(&demos);
-    let negatives = if args.method == Method::Tpil {
+    let spec = args.method.spec();
+    let negatives = if spec.negatives {
         let (t, _) = load_data(&args.data.join("negatives.safetensors"), family, obs)
             .context("TPIL needs random-policy negatives (irgail collect --negative-steps > 0)")?;
         Some(expert_data(&t))
     } else {
         None
     };
-    let featurizer = match args.method {
-        Method::Irgail => {
+    let featurizer = match spec.features {
+        Features::Latent => {
             let dir = args
                 .repr
                 .as_ref()
@@ -274,7 +254,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
                 sample: args.latent == LatentInput::Sample,
             }
         }
-        _ => {
+        Features::Raw => {
             let env = RobotEnv::new(&config, obs)?;
             Featurizer::Raw {
                 obs_dim: env.obs_dim(),
@@ -282,17 +262,13 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             }
         }
     };
-    let domains = if args.method == Method::Tpil {
-        n_experts as usize + 1
-    } else {
-        0
-    };
+    let domains = args.method.domains(n_experts as usize);
     let target_c: Vec<f32> = config.values().iter().map(|&x| x as f32).collect();
     let info = ImitationInfo {
         method: args.method,
         data: args.data.display().to_string(),
         repr: args.repr.as_ref().map(|p| p.display().to_string()),
-        latent: (args.method == Method::Irgail).then_some(args.latent),
+        latent: (spec.features == Features::Latent).then_some(args.latent),
         disc: disc_cfg.clone(),
     };
     let run = RunInfo {

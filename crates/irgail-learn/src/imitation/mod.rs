@@ -3,10 +3,12 @@
 //! discriminator implementation ([`disc`]) and one training loop ([`trainer`]).
 pub mod disc;
 pub mod features;
+pub mod method;
 pub mod trainer;
 
 pub use disc::{DiscStats, Discriminator};
 pub use features::Featurizer;
+pub use method::{Features, Method, MethodSpec};
 pub use trainer::{ExpertData, Imitator, ImitatorState};
 
 use crate::{LearnError, Result};
