@@ -50,6 +50,10 @@ pub struct CollectArgs {
     /// B; a deviation from the paper, which samples them in B), `--random-steps` each.
     #[arg(long, default_value_t = 0)]
     pub space_robots: usize,
+    /// More random-policy robots named exactly, `name=value,...` each (repeatable; e.g. the
+    /// targets, for `experiment --set data.target_rollouts=true`), `--random-steps` each.
+    #[arg(long = "random-robot", value_name = "CONFIG")]
+    pub extra_robots: Vec<String>,
     /// Expert steps per expert mixed into the representation data.
     #[arg(long, default_value_t = 2000)]
     pub expert_repr_steps: usize,
@@ -274,6 +278,12 @@ pub fn run(args: &CollectArgs) -> Result<()> {
         args.space_robots,
         args.seed + 1,
     )?);
+    for text in &args.extra_robots {
+        robots.push(
+            RobotConfig::parse(args.robot, text)
+                .with_context(|| format!("--random-robot {text}"))?,
+        );
+    }
     let mut repr = Transitions::new(od, ad, cfg_dim);
     let mut sources = Vec::new();
     let mut next_episode = 0;

@@ -53,6 +53,8 @@ fn collect_writes_demonstrations_and_representation_data() {
         "300",
         "--space-robots",
         "2",
+        "--random-robot",
+        "pole_length=4.5,gear=0.6",
         "--expert-repr-steps",
         "100",
         "--seed",
@@ -102,7 +104,7 @@ fn collect_writes_demonstrations_and_representation_data() {
         );
     }
     let (repr, h) = dataset::load(&out.join("repr.safetensors")).unwrap();
-    assert_eq!(repr.len(), (4 + 2) * 300 + 2 * 100);
+    assert_eq!(repr.len(), (4 + 2 + 1) * 300 + 2 * 100);
     let ball = Ball::default_for(Family::InvertedPendulum);
     for src in &h.robots[..4] {
         assert_eq!(src.policy_kind, "random");
@@ -116,7 +118,15 @@ fn collect_writes_demonstrations_and_representation_data() {
         assert_eq!(src.policy_kind, "random");
         assert_eq!(src.config, want.values());
     }
-    assert_eq!(h.robots[6].policy_kind, "expert");
+    // The robot named with --random-robot (e.g. a target), then the experts.
+    assert_eq!(
+        (
+            h.robots[6].policy_kind.as_str(),
+            h.robots[6].config.as_slice()
+        ),
+        ("random", &[4.5, 0.6][..])
+    );
+    assert_eq!(h.robots[7].policy_kind, "expert");
     // s_next of a non-final step is the next row's s.
     let od = repr.obs_dim;
     assert_eq!(&repr.s_next[..od], &repr.s[od..2 * od]);

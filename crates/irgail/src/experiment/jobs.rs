@@ -317,6 +317,15 @@ pub fn run_job(
                 random_robots: p.random_robots,
                 random_steps: p.random_steps,
                 space_robots: s.settings.data.space_robot_count(),
+                extra_robots: if s.settings.data.target_rollouts {
+                    s.interpolation
+                        .iter()
+                        .chain(&s.extrapolation)
+                        .map(|c| c.to_string())
+                        .collect()
+                } else {
+                    Vec::new()
+                },
                 expert_repr_steps: p.expert_repr_steps,
                 negative_steps: p.negative_steps,
                 seed: 0,

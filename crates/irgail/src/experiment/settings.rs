@@ -79,6 +79,11 @@ pub struct DataSettings {
     pub random_region: RandomRegion,
     /// Robots drawn from the whole space with `ball_and_space`.
     pub space_robots: usize,
+    /// Random-policy rollouts of every target robot too (`random_steps` each): the encoders
+    /// then see the targets' c in training. A deviation from the paper; the learner interacts
+    /// with its target anyway, and no reward is used. Missing in older experiments: false.
+    #[serde(default)]
+    pub target_rollouts: bool,
 }
 
 impl Default for DataSettings {
@@ -86,6 +91,7 @@ impl Default for DataSettings {
         Self {
             random_region: RandomRegion::Ball,
             space_robots: 16,
+            target_rollouts: false,
         }
     }
 }
@@ -250,6 +256,9 @@ mod tests {
         .unwrap();
         assert_eq!(s.imitate.latent, LatentInput::Mean);
         assert_eq!(s.data.random_region, RandomRegion::BallAndSpace);
+        assert!(!s.data.target_rollouts, "off unless asked for");
+        let t = Settings::new(Protocol::Ours, &["data.target_rollouts=true".into()]).unwrap();
+        assert!(t.data.target_rollouts);
         assert_eq!(s.data.space_robot_count(), 16);
         assert_eq!(s.repr.last().unwrap(), "steps=100");
         assert!(s.repr.contains(&"mine_rows=all".to_string()));
