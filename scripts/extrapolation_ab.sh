@@ -6,7 +6,8 @@
 # same robots, same seeds, so the same policies), which must have run first.
 #
 #   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
-#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm
+#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets
+# IRGAIL_JOBS=N runs N jobs of an arm at once (--jobs N; results are the same).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bin=${IRGAIL_BIN:-target/release/irgail}
@@ -31,6 +32,7 @@ for arm in "$@"; do
     ours) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     ours_all) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) variants=() ;;
     ours2) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
+    targets) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true) ;;
     ours_mm) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random --set repr.mine_input=mean --set imitate.latent=mean) ;;
     *) echo "unknown arm $arm" >&2 && exit 2 ;;
     esac
@@ -42,6 +44,6 @@ for arm in "$@"; do
     fi
     echo "$(date -u +%FT%TZ) start $out" >&2
     "$bin" experiment --robot "$robot" --obs angle --budget small --protocol paper \
-        "${sets[@]}" "${variants[@]}" --set env_threads=1 --out "$out" --quiet
+        "${sets[@]}" "${variants[@]}" --set env_threads=1 --jobs "${IRGAIL_JOBS:-1}" --out "$out" --quiet
     echo "$(date -u +%FT%TZ) done $out" >&2
 done
