@@ -269,32 +269,77 @@ pub fn latex(results: &[Results]) -> String {
 
 /// `irgail table`.
 pub fn run(args: &TableArgs) -> Result<()> {
-    let mut results = Vec::new();
+    let mut results: Vec<Results> = Vec::new();
     for d in &args.dirs {
-        let p = d.join("results.json");
-        if let Ok(text) = std::fs::read_to_string(&p) {
-            results.push(
-                serde_json::from_str::<Results>(&text)
-                    .with_context(|| format!("{} is not an experiment's results", p.display()))?,
-            );
+        // `irgail table docs/results/*`: files and folders of several experiments (A/B arms)
+        // are named and skipped; the experiments are read.
+        if d.is_file() {
+            eprintln!("{}: a file, not an experiment folder; skipped", d.display());
             continue;
         }
-        // Not finished: the runs done so far.
-        match crate::experiment::partial_results(d)? {
-            Some(r) => {
+        let is_experiment = d.join("results.json").exists() || d.join("experiment.json").exists();
+        if d.is_dir() && !is_experiment {
+            let inner = std::fs::read_dir(d)?
+                .filter_map(|e| e.ok())
+                .filter(|e| e.path().join("results.json").exists())
+                .count();
+            if inner > 0 {
                 eprintln!(
-                    "{}: unfinished; the table shows the {} runs done so far",
-                    d.display(),
-                    r.runs.len()
+                    "{}: holds {inner} experiments (A/B arms), not one; skipped (name them to include them)",
+                    d.display()
                 );
-                results.push(r);
+            } else {
+                eprintln!("{}: no experiment here; skipped", d.display());
             }
-            None => bail!(
-                "{} has no results yet (run `irgail experiment --out {}` first)",
-                d.display(),
-                d.display()
-            ),
+            continue;
         }
+        let p = d.join("results.json");
+        let r = if let Ok(text) = std::fs::read_to_string(&p) {
+            serde_json::from_str::<Results>(&text)
+                .with_context(|| format!("{} is not an experiment's results", p.display()))?
+        } else {
+            // Not finished: the runs done so far.
+            match crate::experiment::partial_results(d)? {
+                Some(r) => {
+                    eprintln!(
+                        "{}: unfinished; the table shows the {} runs done so far",
+                        d.display(),
+                        r.runs.len()
+                    );
+                    r
+                }
+                None => bail!(
+                    "{} has no results yet (run `irgail experiment --out {}` first)",
+                    d.display(),
+                    d.display()
+                ),
+            }
+        };
+        if let Some(first) = results
+            .iter()
+            .find(|o| o.family == r.family && o.obs == r.obs)
+        {
+            eprintln!(
+                "{}: a second {} ({}) experiment (budget {}); the table shows the first one named (budget {})",
+                d.display(),
+                r.family,
+                r.obs,
+                r.budget,
+                first.budget
+            );
+        }
+        if !COLUMNS
+            .iter()
+            .any(|(_, f, o)| *f == r.family && *o == r.obs)
+        {
+            eprintln!(
+                "{}: {} with {} observations is not a column of the paper's Table 1; not shown",
+                d.display(),
+                r.family,
+                r.obs
+            );
+        }
+        results.push(r);
     }
     if args.format != Some(Format::Latex) {
         println!("{}", markdown(&results));

@@ -343,3 +343,45 @@ fn zero_counts_and_repeated_parameters_are_refused() {
         "parameter 'gear' is given twice (values 1 and 1.5)",
     );
 }
+
+/// `irgail table docs/results/*`: a file, a folder of A/B arms and an extra (non-column)
+/// experiment are named and skipped; the columns' experiments are read.
+#[test]
+fn table_reads_a_results_folder_glob() {
+    let dir = std::env::temp_dir().join(format!("irgail-table-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
+    let copy = |from: &std::path::Path, to: &std::path::Path| {
+        std::fs::create_dir_all(to).unwrap();
+        for f in ["experiment.json", "reference.json", "results.json"] {
+            std::fs::copy(from.join(f), to.join(f)).unwrap();
+        }
+    };
+    copy(&fixture.join("readme_default"), &dir.join("readme_default"));
+    copy(&fixture.join("readme_default"), &dir.join("ab/arm_1"));
+    copy(
+        &fixture.join("swimmer_keypoint_small"),
+        &dir.join("swimmer_keypoint_small"),
+    );
+    std::fs::write(dir.join("notes.md"), "text").unwrap();
+    let args: Vec<String> = ["ab", "notes.md", "readme_default", "swimmer_keypoint_small"]
+        .iter()
+        .map(|n| dir.join(n).display().to_string())
+        .collect();
+    let mut all = vec!["table", "--format", "markdown"];
+    all.extend(args.iter().map(String::as_str));
+    let o = irgail(&all);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("holds 1 experiments (A/B arms)"), "{err}");
+    assert!(err.contains("notes.md: a file"), "{err}");
+    assert!(err.contains("not a column of the paper's Table 1"), "{err}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    // The IPend (K) column is filled (the README default scored 1.00 everywhere).
+    let row = out
+        .lines()
+        .find(|l| l.starts_with("| Int. | IR-GAIL |"))
+        .unwrap();
+    assert!(row.contains("| 1.00±0.00 (1.00±0.00)"), "{row}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
