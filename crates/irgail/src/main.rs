@@ -1,7 +1,8 @@
 //! `irgail`: cross-domain robot imitation with invariant representations.
 //!
-//! Run without arguments for the built-in default job (the smoke experiment on
-//! inverted_pendulum with keypoint observations, 3 seeds); `irgail --help` lists the commands.
+//! Run without arguments for the built-in default job (`experiment::ExperimentArgs::default`:
+//! Swimmer with keypoint observations, one interpolation and one extrapolation target, GAIL,
+//! TPIL and IR-GAIL, 3 seeds, 2 jobs at once); `irgail --help` lists the commands.
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use irgail::{

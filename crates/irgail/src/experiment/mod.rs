@@ -108,23 +108,30 @@ pub struct ExperimentArgs {
     pub cpus_per_task: u64,
 }
 
+/// The built-in default job (`irgail` with no arguments, `./run.sh`): the paper's point in
+/// about 12 minutes on 2 cores. Swimmer with keypoint observations at the `small` budget, the
+/// small budget's first interpolation target (in B) and first extrapolation target (the
+/// largest robot), GAIL, TPIL and IR-GAIL, 3 seeds, 2 jobs at once. Measured (docs/results.md):
+/// at extrapolation raw-space GAIL fails (−0.01 pooled) and IR-GAIL does not (0.49).
+pub const DEFAULT_TARGETS: &str = "int:head_length=1.1542093748906783,body_length=1.3679846362906103,tail_length=1.0884661704741618;ext:head_length=1.9775348321263164,body_length=1.91966692918218,tail_length=1.7458828852370365";
+
 impl Default for ExperimentArgs {
     fn default() -> Self {
         Self {
-            robot: Family::InvertedPendulum,
+            robot: Family::Swimmer,
             obs: ObsMode::Keypoint,
-            budget: Budget::Smoke,
+            budget: Budget::Small,
             seeds: 3,
-            out: None,
+            out: Some(PathBuf::from("runs/experiment/default")),
             sets: Vec::new(),
             protocol: Protocol::Ours,
-            targets: None,
-            variants: Vec::new(),
+            targets: Some(DEFAULT_TARGETS.to_string()),
+            variants: vec![Variant::Gail, Variant::Tpil, Variant::Irgail],
             quiet: false,
             plan: false,
             job: None,
             status: false,
-            jobs: 1,
+            jobs: 2,
             executor: executor::Executor::Local,
             dry_run: false,
             partition: None,
@@ -660,4 +667,35 @@ pub fn main(args: &ExperimentArgs) -> Result<()> {
             .display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_job_is_a_valid_experiment_with_one_target_per_mode() {
+        let s = setup(&ExperimentArgs::default()).unwrap();
+        assert_eq!(
+            (s.family, s.obs, s.budget),
+            (Family::Swimmer, ObsMode::Keypoint, Budget::Small)
+        );
+        assert_eq!((s.interpolation.len(), s.extrapolation.len()), (1, 1));
+        assert!(s.ball.contains(&s.interpolation[0]) && !s.ball.contains(&s.extrapolation[0]));
+        // The small budget's own first targets (what the measured run used).
+        let ball = Ball::default_for(Family::Swimmer);
+        assert_eq!(
+            s.interpolation[0],
+            ball.sample_inside(Family::Swimmer, 3, 7001).unwrap()[0]
+        );
+        assert_eq!(
+            s.extrapolation[0],
+            ball.sample_outside_spread(Family::Swimmer, 3, 7002)
+                .unwrap()[0]
+        );
+        assert_eq!(
+            s.variants,
+            vec![Variant::Gail, Variant::Tpil, Variant::Irgail]
+        );
+    }
 }
