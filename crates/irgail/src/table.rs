@@ -156,6 +156,73 @@ fn cell_text(r: &Results, mode: Mode, v: Variant, norm: Norm) -> Option<(f64, f6
     }
 }
 
+/// Whether an experiment is one of the paper's Table 1 columns.
+pub fn is_column(r: &Results) -> bool {
+    COLUMNS
+        .iter()
+        .any(|(_, f, o)| *f == r.family && *o == r.obs)
+}
+
+/// One experiment's own table: every method it ran, per mode, normalised by each target's own
+/// expert and by the pooled demonstrations; then, if it is a Table 1 column, the paper's
+/// layout ([`markdown`]).
+pub fn experiment_markdown(r: &Results) -> String {
+    let col = COLUMNS
+        .iter()
+        .position(|(_, f, o)| *f == r.family && *o == r.obs);
+    let mut s = format!(
+        "{} ({} observations), budget {}, {} seed(s) × {} + {} targets, {} runs:\n\n| mode | algorithm | per-target reference | pooled demonstrations (the paper's) |{}\n|---|---|---|---|{}\n",
+        r.family,
+        r.obs,
+        r.budget,
+        r.seeds,
+        r.reference.target_expert_interpolation.len(),
+        r.reference.target_expert_extrapolation.len(),
+        r.runs.len(),
+        if col.is_some() { " paper |" } else { "" },
+        if col.is_some() { "---|" } else { "" },
+    );
+    let f =
+        |x: Option<(f64, f64)>| x.map_or("–".to_string(), |(m, sd)| format!("{m:.2} ± {sd:.2}"));
+    for mode in [Mode::Interpolation, Mode::Extrapolation] {
+        for v in Variant::ALL {
+            if r.cell(mode, v).is_none() {
+                continue;
+            }
+            s.push_str(&format!(
+                "| {} | {} | {} | {} |",
+                mode_label(mode),
+                v.label(),
+                f(cell_text(r, mode, v, Norm::Target)),
+                f(cell_text(r, mode, v, Norm::Pooled))
+            ));
+            if let Some(c) = col {
+                let paper = rows()
+                    .into_iter()
+                    .find(|(m, w, _)| *m == mode && *w == v)
+                    .and_then(|(_, _, row)| row)
+                    .map(|row| PAPER[row][c]);
+                s.push_str(&format!(
+                    " {} |",
+                    paper.map_or("–".into(), |(m, sd)| format!("{m:.2} ± {sd:.2}"))
+                ));
+            }
+            s.push('\n');
+        }
+    }
+    s.push_str("\nScores: (R − R_random)/(R_ref − R_random), mean ± std over seeds × targets; 1 = the reference's return, 0 = random actions.\n");
+    if col.is_some() {
+        s.push('\n');
+        s.push_str(&markdown(std::slice::from_ref(r)));
+    } else {
+        s.push_str(&format!(
+            "({} with {} observations is not a column of the paper's Table 1.)\n",
+            r.family, r.obs
+        ));
+    }
+    s
+}
+
 /// Both Markdown tables: against each target's own expert (where the experiments have it),
 /// then against the pooled demonstrations as in the paper.
 pub fn markdown(results: &[Results]) -> String {

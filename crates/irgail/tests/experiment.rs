@@ -78,7 +78,23 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     // The tables (per-target reference, then pooled demonstrations): the IPend (K) column
     // filled in all ten rows of each with finite scores.
     assert!(stdout.contains("each target's own expert"), "{stdout}");
-    let rows: Vec<&str> = stdout
+    // First the experiment's own table: every method per mode, both normalisations, the paper.
+    let (own, layout) = stdout
+        .split_once("Normalised by each target's own expert")
+        .unwrap();
+    let own_rows: Vec<&str> = own
+        .lines()
+        .filter(|l| l.starts_with("| Int.") || l.starts_with("| Ext."))
+        .collect();
+    assert_eq!(own_rows.len(), 10, "{own}");
+    for row in own_rows {
+        for k in [3, 4] {
+            let cell = row.split('|').nth(k).unwrap().trim();
+            let mean: f64 = cell.split('±').next().unwrap().trim().parse().unwrap();
+            assert!(mean.is_finite() && mean > -1.0 && mean < 1.5, "{row}");
+        }
+    }
+    let rows: Vec<&str> = layout
         .lines()
         .filter(|l| l.starts_with("| Int.") || l.starts_with("| Ext."))
         .collect();

@@ -424,7 +424,7 @@ fn write_results(out: &Path) -> Result<Results> {
         .and_then(|t| t.elapsed().ok())
         .map_or(0.0, |d| d.as_secs_f64());
     write_json(&out.join("results.json"), &results)?;
-    let table = crate::table::markdown(std::slice::from_ref(&results));
+    let table = crate::table::experiment_markdown(&results);
     irgail_learn::checkpoint::write_atomic(&out.join("table.md"), table.as_bytes())?;
     Ok(results)
 }
@@ -653,7 +653,7 @@ pub fn main(args: &ExperimentArgs) -> Result<()> {
     } else {
         run(args)?
     };
-    println!("{}", crate::table::markdown(std::slice::from_ref(&r)));
+    println!("{}", crate::table::experiment_markdown(&r));
     println!(
         "{} {} budget {}: {} runs in {:.0} s; results in {}",
         r.family,
