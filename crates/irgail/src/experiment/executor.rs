@@ -180,6 +180,7 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
         "{elapsed_precise} experiment [{wide_bar}] {percent}%  ETA {eta}  {msg}",
     );
     let mut done: HashSet<String> = HashSet::new();
+    let ran_any = all.iter().any(|j| !j.is_done());
     for j in all.iter().filter(|j| j.is_done()) {
         done.insert(j.id.clone());
         bar.inc(j.cost_steps.max(1));
@@ -257,6 +258,19 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
             all.len() - done.len(),
             all.len()
         );
+    }
+    finish(out, started, ran_any)
+}
+
+/// The results after a run: `results.json` with this session's wall time if it ran any job,
+/// else as they were (a rerun of a finished experiment keeps the time that produced it).
+pub fn finish(out: &Path, started: Instant, ran_any: bool) -> Result<Results> {
+    if !ran_any {
+        if let Ok(text) = std::fs::read_to_string(out.join("results.json")) {
+            if let Ok(r) = serde_json::from_str::<Results>(&text) {
+                return Ok(r);
+            }
+        }
     }
     let mut results = partial_results(out)?.context("reference.json vanished")?;
     results.wall_seconds = started.elapsed().as_secs_f64();

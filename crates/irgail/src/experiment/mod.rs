@@ -398,15 +398,13 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
     let result = (|| -> Result<Results> {
         let all = jobs::jobs(&out, &s);
         let n_jobs = all.len();
+        let ran_any = all.iter().any(|j| !j.is_done());
         for (k, job) in all.iter().enumerate() {
             say(format!("job {}/{n_jobs}: {}", k + 1, job.id));
             jobs::run_job(&out, &s, job, args.quiet, &overall)?;
         }
         overall.finish_and_clear();
-        let mut results = write_results(&out)?;
-        results.wall_seconds = started.elapsed().as_secs_f64();
-        write_json(&out.join("results.json"), &results)?;
-        Ok(results)
+        executor::finish(&out, started, ran_any)
     })();
     crate::progress::set_multi(None);
     result
