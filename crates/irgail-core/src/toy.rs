@@ -6,7 +6,8 @@ use rand_pcg::Pcg64;
 
 /// A 1-D point mass to be brought to and kept at the origin.
 ///
-/// State (x, v), observation `[x, v]`, action a force in [−1, 1]; each step v += a·dt,
+/// State (x, v), observation `[x, v]`, action a force in [−1, 1] through a motor of gear g
+/// (1 unless made with [`PointMass::with_gear`]); each step v += g·a·dt,
 /// x += v·dt with dt = 0.1. Reward 1 − x² − 0.1·v² per step; the episode terminates when |x| > 2
 /// and is truncated after `max_steps`. Reset draws x ~ U(−1, 1), v = 0.
 pub struct PointMass {
@@ -14,6 +15,7 @@ pub struct PointMass {
     v: f64,
     t: usize,
     max_steps: usize,
+    gear: f64,
     rng: Pcg64,
     obs_space: BoxSpace,
     act_space: BoxSpace,
@@ -25,11 +27,17 @@ impl PointMass {
 
     /// A point mass whose episodes last at most `max_steps`.
     pub fn new(max_steps: usize) -> Self {
+        Self::with_gear(max_steps, 1.0)
+    }
+
+    /// One whose motor has gear `gear` (a toy robot family for cross-domain tests).
+    pub fn with_gear(max_steps: usize, gear: f64) -> Self {
         Self {
             x: 0.0,
             v: 0.0,
             t: 0,
             max_steps,
+            gear,
             rng: Pcg64::seed_from_u64(0),
             obs_space: BoxSpace::unbounded(2),
             act_space: BoxSpace::new(vec![-1.0], vec![1.0]),
@@ -61,7 +69,7 @@ impl Env for PointMass {
     fn step(&mut self, action: &[f64]) -> Result<Step, EnvError> {
         check_action(action, 1)?;
         let a = action[0].clamp(-1.0, 1.0);
-        self.v += a * Self::DT;
+        self.v += self.gear * a * Self::DT;
         self.x += self.v * Self::DT;
         self.t += 1;
         let reward = 1.0 - self.x * self.x - 0.1 * self.v * self.v;

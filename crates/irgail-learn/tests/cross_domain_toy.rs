@@ -5,66 +5,18 @@
 //! the target's own expert return.
 use candle_core::Device;
 use irgail_core::dataset::Transitions;
-use irgail_core::{BoxSpace, Env, EnvError, Step, StepInfo};
+use irgail_core::toy::PointMass;
+use irgail_core::Env;
 use irgail_learn::imitation::{DiscConfig, Discriminator, ExpertData, Featurizer, Imitator};
 use irgail_learn::ppo::{evaluate, Ppo, PpoConfig};
 use irgail_learn::repr::{ReprConfig, ReprModel, ReprTrainer};
 use rand::{Rng, SeedableRng};
 
-/// A 1-D point mass with a motor of gear `g`: v += g·clip(a, −1, 1)·dt, x += v·dt; reward
-/// 1 − x² − 0.1·v²; terminates at |x| > 2, truncated after 50 steps; reset x ~ U(−1, 1).
-struct GearedMass {
-    gear: f64,
-    x: f64,
-    v: f64,
-    t: usize,
-    rng: rand_pcg::Pcg64,
-    obs: BoxSpace,
-    act: BoxSpace,
-}
+/// The toy family: a point mass with a motor of gear `g`, episodes of at most 50 steps.
+type GearedMass = PointMass;
 
-impl GearedMass {
-    fn new(gear: f64) -> Self {
-        Self {
-            gear,
-            x: 0.0,
-            v: 0.0,
-            t: 0,
-            rng: rand_pcg::Pcg64::seed_from_u64(0),
-            obs: BoxSpace::unbounded(2),
-            act: BoxSpace::new(vec![-1.0], vec![1.0]),
-        }
-    }
-}
-
-impl Env for GearedMass {
-    fn observation_space(&self) -> &BoxSpace {
-        &self.obs
-    }
-    fn action_space(&self) -> &BoxSpace {
-        &self.act
-    }
-    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
-        if let Some(s) = seed {
-            self.rng = rand_pcg::Pcg64::seed_from_u64(s);
-        }
-        (self.x, self.v, self.t) = (self.rng.random_range(-1.0..1.0), 0.0, 0);
-        vec![self.x, self.v]
-    }
-    fn step(&mut self, a: &[f64]) -> Result<Step, EnvError> {
-        irgail_core::error::check_action(a, 1)?;
-        self.v += self.gear * a[0].clamp(-1.0, 1.0) * 0.1;
-        self.x += self.v * 0.1;
-        self.t += 1;
-        let reward = 1.0 - self.x * self.x - 0.1 * self.v * self.v;
-        Ok(Step {
-            obs: vec![self.x, self.v],
-            reward,
-            terminated: self.x.abs() > 2.0,
-            truncated: self.t >= 50,
-            info: StepInfo::default(),
-        })
-    }
+fn geared(g: f64) -> GearedMass {
+    PointMass::with_gear(50, g)
 }
 
 /// The expert of gear `g`: the force −2x − 3v through its own motor.
@@ -75,7 +27,7 @@ fn expert(g: f64) -> impl FnMut(&[f64]) -> f64 {
 /// Mean return over 20 episodes (reset seeds 100..120) of `act` on gear `g`; its rows go to
 /// `data` with domain label `domain`.
 fn roll(g: f64, act: &mut dyn FnMut(&[f64]) -> f64, domain: u32, data: &mut ExpertData) -> f64 {
-    let mut env = GearedMass::new(g);
+    let mut env = geared(g);
     let mut total = 0.0;
     for ep in 0..20 {
         let mut obs = env.reset(Some(100 + ep));
@@ -106,7 +58,7 @@ fn learner() -> Ppo<GearedMass> {
         env_threads: 2,
         ..PpoConfig::default()
     };
-    let envs = (0..4).map(|_| GearedMass::new(1.0)).collect();
+    let envs = (0..4).map(|_| geared(1.0)).collect();
     Ppo::new(cfg, envs, 60_000, 1, &Device::Cpu).unwrap()
 }
 
@@ -116,7 +68,7 @@ fn score(im: &Imitator<GearedMass>, what: &str) -> f64 {
     let r_expert = roll(1.0, &mut expert(1.0), 2, &mut sink);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
     let r_random = roll(1.0, &mut |_| rng.random_range(-1.0..1.0), 2, &mut sink);
-    let mut env = GearedMass::new(1.0);
+    let mut env = geared(1.0);
     let norm = Some(&im.ppo.state.obs_norm);
     let r = evaluate(&im.ppo.policy, norm, &mut env, 20, 100, true)
         .unwrap()
@@ -138,7 +90,7 @@ fn irgail_imitates_other_motors_experts_through_the_invariant_codes() {
         .into_iter()
         .enumerate()
     {
-        let mut env = GearedMass::new(g);
+        let mut env = geared(g);
         for ep in 0..20 {
             let mut obs = env.reset(Some(1000 + ep));
             loop {
