@@ -173,6 +173,21 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
     let all = jobs::jobs(out, s);
     let exe = std::env::current_exe().context("cannot find the irgail executable")?;
     std::fs::create_dir_all(out.join("jobs"))?;
+    // Each job steps its envs on `env_threads` threads (1 unless set).
+    let env_threads = s
+        .settings
+        .ppo
+        .iter()
+        .rev()
+        .find_map(|l| l.strip_prefix("env_threads=")?.trim().parse::<usize>().ok())
+        .unwrap_or(1);
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    if n * env_threads > cores {
+        eprintln!(
+            "warning: --jobs {n} with env_threads={env_threads} runs {} threads on {cores} cores; jobs will slow each other down",
+            n * env_threads
+        );
+    }
     let total: u64 = all.iter().map(|j| j.cost_steps.max(1)).sum();
     let bar = crate::progress::styled(
         total,
