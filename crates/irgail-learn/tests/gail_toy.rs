@@ -2,45 +2,27 @@
 //! learner must reach most of the expert's return.
 use candle_core::Device;
 use irgail_core::toy::PointMass;
-use irgail_core::Env;
 use irgail_learn::imitation::{DiscConfig, Discriminator, ExpertData, Featurizer, Imitator};
 use irgail_learn::ppo::{evaluate, Ppo, PpoConfig};
 use rand::{Rng, SeedableRng};
 
-/// The expert: a PD controller a = clip(−2x − 3v).
-fn expert_action(obs: &[f64]) -> f64 {
-    (-2.0 * obs[0] - 3.0 * obs[1]).clamp(-1.0, 1.0)
-}
+mod common;
+use common::{expert, roll};
 
-/// Mean return of `act` over 20 episodes (reset seeds 100..120), and its transitions.
-fn roll(act: &mut dyn FnMut(&[f64]) -> f64) -> (f64, ExpertData) {
-    let mut env = PointMass::new(50);
+/// Mean return of `act` over 20 episodes (reset seeds 100..120) on the gear-1 point mass (the
+/// plain `PointMass`), and its transitions.
+fn roll_plain(act: &mut dyn FnMut(&[f64]) -> f64) -> (f64, ExpertData) {
     let mut data = ExpertData::default();
-    let mut total = 0.0;
-    for ep in 0..20 {
-        let mut obs = env.reset(Some(100 + ep));
-        loop {
-            let a = act(&obs);
-            let s = env.step(&[a]).unwrap();
-            data.s.extend(obs.iter().map(|&x| x as f32));
-            data.a.push(a as f32);
-            data.domain.push(0);
-            total += s.reward;
-            obs = s.obs;
-            if s.terminated || s.truncated {
-                break;
-            }
-        }
-    }
-    (total / 20.0, data)
+    let r = roll(1.0, act, 0, &mut data);
+    (r, data)
 }
 
 #[test]
 fn gail_imitates_a_pd_controller_on_the_point_mass() {
     irgail_learn::single_threaded_numerics();
-    let (r_expert, demos) = roll(&mut expert_action);
+    let (r_expert, demos) = roll_plain(&mut expert(1.0));
     let mut rng = rand_pcg::Pcg64::seed_from_u64(9);
-    let (r_random, _) = roll(&mut |_| rng.random_range(-1.0..1.0));
+    let (r_random, _) = roll_plain(&mut |_| rng.random_range(-1.0..1.0));
     let cfg = PpoConfig {
         num_envs: 4,
         num_steps: 128,

@@ -156,20 +156,18 @@ fn cell_text(r: &Results, mode: Mode, v: Variant, norm: Norm) -> Option<(f64, f6
     }
 }
 
-/// Whether an experiment is one of the paper's Table 1 columns.
-pub fn is_column(r: &Results) -> bool {
+/// The paper's Table 1 column an experiment fills (index into [`COLUMNS`]), if any.
+pub fn column_of(r: &Results) -> Option<usize> {
     COLUMNS
         .iter()
-        .any(|(_, f, o)| *f == r.family && *o == r.obs)
+        .position(|(_, f, o)| *f == r.family && *o == r.obs)
 }
 
 /// One experiment's own table: every method it ran, per mode, normalised by each target's own
 /// expert and by the pooled demonstrations; then, if it is a Table 1 column, the paper's
 /// layout ([`markdown`]).
 pub fn experiment_markdown(r: &Results) -> String {
-    let col = COLUMNS
-        .iter()
-        .position(|(_, f, o)| *f == r.family && *o == r.obs);
+    let col = column_of(r);
     let mut s = format!(
         "{} ({} observations), budget {}, {} seed(s) × {} + {} targets, {} runs:\n\n| mode | algorithm | per-target reference | pooled demonstrations (the paper's) |{}\n|---|---|---|---|{}\n",
         r.family,
@@ -395,10 +393,7 @@ pub fn run(args: &TableArgs) -> Result<()> {
                 first.budget
             );
         }
-        if !COLUMNS
-            .iter()
-            .any(|(_, f, o)| *f == r.family && *o == r.obs)
-        {
+        if column_of(&r).is_none() {
             eprintln!(
                 "{}: {} with {} observations is not a column of the paper's Table 1; not shown",
                 d.display(),

@@ -158,13 +158,14 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
             dir.join("policy.json"),
         );
     }
-    let mut reference_ids = Vec::new();
+    let (mut reference_ids, mut reference_dirs) = (Vec::new(), Vec::new());
     let mut k = 0;
     for mode in [Mode::Interpolation, Mode::Extrapolation] {
         for t in 0..s.targets(mode).len() {
             let dir = reference_dir(out, mode, t);
             let id = format!("target_expert_{}_{t}", mode.key());
             reference_ids.push(id.clone());
+            reference_dirs.push(dir.clone());
             push(
                 id,
                 Stage::Experts,
@@ -211,14 +212,7 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
     let mut ref_deps = reference_ids.clone();
     ref_deps.push("collect".into());
     let mut ref_inputs: Vec<PathBuf> = vec![data.join("demos.safetensors")];
-    ref_inputs.extend(reference_ids.iter().enumerate().map(|(k, _)| {
-        let (mode, t) = if k < s.interpolation.len() {
-            (Mode::Interpolation, k)
-        } else {
-            (Mode::Extrapolation, k - s.interpolation.len())
-        };
-        reference_dir(out, mode, t)
-    }));
+    ref_inputs.extend(reference_dirs);
     push(
         "reference".into(),
         Stage::Reference,
@@ -284,6 +278,11 @@ pub fn run_job(
     quiet: bool,
     overall: &indicatif::ProgressBar,
 ) -> Result<()> {
+    // A finished job is never redone (the executors read the same marker).
+    if job.is_done() {
+        overall.inc(job.cost_steps);
+        return Ok(());
+    }
     let p = &s.plan;
     match &job.work {
         Work::Expert(i) => expert(
@@ -302,49 +301,36 @@ pub fn run_job(
             quiet,
             overall,
         ),
-        Work::Collect => {
-            let files = ["demos", "repr", "negatives"]
-                .map(|f| out.join("data").join(format!("{f}.safetensors")));
-            if files.iter().all(|f| f.exists()) {
-                return Ok(());
-            }
-            collect::run(&CollectArgs {
-                robot: s.family,
-                obs: s.obs,
-                experts: (0..s.experts.len()).map(|i| expert_dir(out, i)).collect(),
-                out: out.join("data"),
-                trajectories: p.trajectories,
-                random_robots: p.random_robots,
-                random_steps: p.random_steps,
-                space_robots: s.settings.data.space_robot_count(),
-                extra_robots: if s.settings.data.target_rollouts {
-                    s.interpolation
-                        .iter()
-                        .chain(&s.extrapolation)
-                        .map(|c| c.to_string())
-                        .collect()
-                } else {
-                    Vec::new()
-                },
-                expert_repr_steps: p.expert_repr_steps,
-                negative_steps: p.negative_steps,
-                seed: 0,
-            })
-        }
-        Work::Repr(name, seed) => {
-            let dir = repr_dir(out, name, *seed);
-            if dir.join("repr.json").exists() {
-                return Ok(());
-            }
-            train_repr::run(&TrainReprArgs {
-                data: out.join("data"),
-                out: dir,
-                sets: repr_sets(s, name),
-                seed: *seed,
-                checkpoint_every: 500,
-                quiet,
-            })
-        }
+        Work::Collect => collect::run(&CollectArgs {
+            robot: s.family,
+            obs: s.obs,
+            experts: (0..s.experts.len()).map(|i| expert_dir(out, i)).collect(),
+            out: out.join("data"),
+            trajectories: p.trajectories,
+            random_robots: p.random_robots,
+            random_steps: p.random_steps,
+            space_robots: s.settings.data.space_robot_count(),
+            extra_robots: if s.settings.data.target_rollouts {
+                s.interpolation
+                    .iter()
+                    .chain(&s.extrapolation)
+                    .map(|c| c.to_string())
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            expert_repr_steps: p.expert_repr_steps,
+            negative_steps: p.negative_steps,
+            seed: 0,
+        }),
+        Work::Repr(name, seed) => train_repr::run(&TrainReprArgs {
+            data: out.join("data"),
+            out: repr_dir(out, name, *seed),
+            sets: repr_sets(s, name),
+            seed: *seed,
+            checkpoint_every: 500,
+            quiet,
+        }),
         Work::Reference => reference(out, s).map(|_| ()),
         Work::Imitate(mode, t, v, seed) => {
             let a = run_args(out, s, *mode, *t, *v, *seed, quiet);

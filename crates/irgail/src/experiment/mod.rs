@@ -519,7 +519,7 @@ fn repr_sets(s: &Setup, name: &str) -> Vec<String> {
     sets
 }
 
-/// Trains (or finds) a PPO expert with the true reward on `config`, at the experts' budget.
+/// Trains (or resumes) a PPO expert with the true reward on `config`, at the experts' budget.
 fn expert(
     s: &Setup,
     config: &RobotConfig,
@@ -528,10 +528,6 @@ fn expert(
     quiet: bool,
     overall: &indicatif::ProgressBar,
 ) -> Result<()> {
-    if dir.join("policy.json").exists() {
-        overall.inc(s.plan.expert_steps);
-        return Ok(());
-    }
     let a = TrainExpertArgs {
         robot: robot_args(config, s.obs),
         steps: s.plan.expert_steps,
