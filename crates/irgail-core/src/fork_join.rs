@@ -95,6 +95,49 @@ impl ForkJoin {
     }
 }
 
+/// Runs `first` on the pool's first worker and `second` on the calling thread when `pool` has
+/// two threads or more, else `first` then `second` on the calling thread; returns both results.
+/// A panic in either is passed on to the caller once both have finished (a worker that
+/// panicked inside [`ForkJoin::run`] would never count itself finished).
+pub fn both<A: Send, B: Send>(
+    pool: Option<&ForkJoin>,
+    first: impl FnOnce() -> A + Send,
+    second: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    let Some(pool) = pool.filter(|p| p.threads() >= 2) else {
+        return (first(), second());
+    };
+    type Slot<R> = Mutex<Option<std::thread::Result<R>>>;
+    fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+        m.lock().unwrap_or_else(|e| e.into_inner())
+    }
+    let jobs = Mutex::new((Some(first), Some(second)));
+    let (a, b): (Slot<A>, Slot<B>) = (Mutex::new(None), Mutex::new(None));
+    pool.run(&|i| match i {
+        1 => {
+            let f = lock(&jobs).0.take();
+            *lock(&a) = f.map(|f| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+        }
+        0 => {
+            let f = lock(&jobs).1.take();
+            *lock(&b) = f.map(|f| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+        }
+        _ => {}
+    });
+    let ran = "both halves ran";
+    let a = a
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .expect(ran);
+    let b = b
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .expect(ran);
+    let a = a.unwrap_or_else(|p| std::panic::resume_unwind(p));
+    let b = b.unwrap_or_else(|p| std::panic::resume_unwind(p));
+    (a, b)
+}
+
 fn worker(s: &Shared, index: usize) {
     let mut seen = 0u64;
     loop {
@@ -160,5 +203,54 @@ mod tests {
             });
         }
         assert!(hits.iter().all(|h| h.load(SeqCst) == 200));
+    }
+
+    #[test]
+    fn both_runs_the_two_halves_on_two_threads_or_in_order_without_a_pool() {
+        let pool = ForkJoin::new(2).unwrap();
+        let caller = std::thread::current().id();
+        let (first, second) = both(
+            Some(&pool),
+            || (std::thread::current().id(), 2 + 3),
+            || (std::thread::current().id(), 7 * 6),
+        );
+        assert_eq!((first.1, second.1), (5, 42));
+        assert_ne!(first.0, caller, "the first half runs on the worker");
+        assert_eq!(second.0, caller, "the second half runs on the caller");
+        let order = Mutex::new(Vec::new());
+        let (x, y) = both(
+            None,
+            || order.lock().unwrap().push("first"),
+            || order.lock().unwrap().push("second"),
+        );
+        assert_eq!((x, y), ((), ()));
+        assert_eq!(*order.lock().unwrap(), ["first", "second"]);
+    }
+
+    #[test]
+    fn a_panic_in_either_half_reaches_the_caller_and_the_pool_still_works() {
+        let pool = ForkJoin::new(2).unwrap();
+        for worker_panics in [true, false] {
+            let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                both(
+                    Some(&pool),
+                    || assert!(!worker_panics, "first half"),
+                    || assert!(worker_panics, "second half"),
+                )
+            }));
+            let msg = caught.expect_err("the panic is passed on");
+            let msg = msg
+                .downcast_ref::<&str>()
+                .map(|m| m.to_string())
+                .or_else(|| msg.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            let half = if worker_panics {
+                "first half"
+            } else {
+                "second half"
+            };
+            assert!(msg.contains(half), "{msg}");
+        }
+        assert_eq!(both(Some(&pool), || 1, || 2), (1, 2));
     }
 }

@@ -2,6 +2,17 @@
 //! saved and restored (for resumable training).
 use crate::Result;
 use candle_core::{backprop::GradStore, Tensor, Var};
+use candle_nn::VarMap;
+
+/// The variables of a var map with their names.
+pub(crate) fn named_vars(v: &VarMap) -> Vec<(String, candle_core::Var)> {
+    v.data()
+        .lock()
+        .expect("var map lock")
+        .iter()
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect()
+}
 
 /// Adam with learning rate `lr`, β = (0.9, 0.999) and `eps`, plus global gradient-norm clipping.
 ///

@@ -5,6 +5,7 @@
 //! file's size, so a truncated or mismatched pair is rejected when loading.
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor};
+use candle_nn::VarMap;
 use irgail_core::dataset::Raw;
 use serde_json::Value;
 use std::collections::HashMap;
@@ -93,9 +94,75 @@ pub fn load(dir: &Path, stem: &str, device: &Device) -> Result<(HashMap<String, 
     Ok((tensors, meta))
 }
 
+/// The saved tensor `key` of `tensors`, checked to have shape `dims`; the error names the key
+/// and both shapes.
+pub fn shaped<'t>(
+    tensors: &'t HashMap<String, Tensor>,
+    key: &str,
+    dims: &[usize],
+) -> std::result::Result<&'t Tensor, String> {
+    let t = tensors
+        .get(key)
+        .ok_or_else(|| format!("missing tensor '{key}'"))?;
+    if t.dims() != dims {
+        return Err(format!(
+            "tensor '{key}' has shape {:?}, expected {dims:?}",
+            t.dims()
+        ));
+    }
+    Ok(t)
+}
+
+/// Sets every variable `name` of `vars` to the saved tensor `prefix` + `name` (as f32), each
+/// checked by [`shaped`]. The one loader of saved weights: policies, representations and
+/// discriminators.
+pub fn load_into(
+    vars: &VarMap,
+    prefix: &str,
+    tensors: &HashMap<String, Tensor>,
+) -> std::result::Result<(), String> {
+    for (name, var) in vars.data().lock().expect("var map lock").iter() {
+        let t = shaped(tensors, &format!("{prefix}{name}"), var.as_tensor().dims())?;
+        t.to_dtype(candle_core::DType::F32)
+            .and_then(|t| var.set(&t))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn load_into_sets_each_variable_and_names_a_missing_or_misshapen_tensor() {
+        let vars = VarMap::new();
+        let vb = candle_nn::VarBuilder::from_varmap(&vars, candle_core::DType::F32, &Device::Cpu);
+        vb.get_with_hints((2, 3), "w", candle_nn::Init::Const(0.0))
+            .unwrap();
+        let saved = |shape: (usize, usize)| {
+            let n = shape.0 * shape.1;
+            let v: Vec<f32> = (0..n).map(|i| i as f32 * 0.5).collect();
+            HashMap::from([(
+                "net.w".to_string(),
+                Tensor::from_vec(v, shape, &Device::Cpu).unwrap(),
+            )])
+        };
+        load_into(&vars, "net.", &saved((2, 3))).unwrap();
+        let w = vars.data().lock().unwrap()["w"].as_tensor().clone();
+        assert_eq!(
+            w.to_vec2::<f32>().unwrap(),
+            [[0.0, 0.5, 1.0], [1.5, 2.0, 2.5]]
+        );
+        assert_eq!(
+            load_into(&vars, "net.", &saved((3, 2))).unwrap_err(),
+            "tensor 'net.w' has shape [3, 2], expected [2, 3]"
+        );
+        assert_eq!(
+            load_into(&vars, "other.", &saved((2, 3))).unwrap_err(),
+            "missing tensor 'other.w'"
+        );
+    }
 
     #[test]
     fn round_trip_and_truncation() {

@@ -100,23 +100,12 @@ impl NativePolicy {
                 "observation entry {i} is {x}; observations must be finite"
             )));
         }
-        let mut norm = Vec::with_capacity(flat.len());
-        if self.expert.state.cfg.norm_obs {
-            self.expert.state.obs_norm.normalize_into(&flat, &mut norm);
-        } else {
-            norm.extend(flat.iter().map(|&x| x as f32));
-        }
-        let acted = self
+        let out = self
             .expert
-            .policy
-            .act(&norm, &mut self.rng, deterministic)
+            .frozen(self.space.clone())
+            .act(&flat, &mut self.rng, deterministic)
             .map_err(value)?;
-        let mut out = Vec::with_capacity(acted.actions.len());
-        for row in acted.actions.chunks(self.act_dim()) {
-            let mut a: Vec<f64> = row.iter().map(|&x| x as f64).collect();
-            self.space.clip(&mut a);
-            out.extend(a.iter().map(|&x| x as f32));
-        }
+        let out: Vec<f32> = out.iter().map(|&x| x as f32).collect();
         Ok(PyArray1::from_vec(py, out))
     }
 }

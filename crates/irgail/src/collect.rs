@@ -95,32 +95,25 @@ pub fn rollout(
     let c = env.config().values().to_vec();
     let mut returns = Vec::new();
     let (mut t, mut ep) = (0, 0);
-    let mut norm = Vec::new();
+    let mut frozen = match actor {
+        Actor::Random => None,
+        Actor::Expert {
+            expert,
+            deterministic,
+        } => Some((expert.frozen(space.clone()), *deterministic)),
+    };
     while ep < episodes && t < steps {
         let mut obs = env.reset(Some(seed + ep as u64));
         let mut ret = 0.0;
         loop {
-            let mut a = match actor {
-                Actor::Random => space.sample(&mut rng),
-                Actor::Expert {
-                    expert,
-                    deterministic,
-                } => {
-                    if expert.state.cfg.norm_obs {
-                        expert.state.obs_norm.normalize_into(&obs, &mut norm);
-                    } else {
-                        norm = obs.iter().map(|&x| x as f32).collect();
-                    }
-                    expert
-                        .policy
-                        .act(&norm, &mut rng, *deterministic)?
-                        .actions
-                        .iter()
-                        .map(|&x| x as f64)
-                        .collect()
+            let a = match &mut frozen {
+                None => {
+                    let mut a = space.sample(&mut rng);
+                    space.clip(&mut a);
+                    a
                 }
+                Some((policy, deterministic)) => policy.act(&obs, &mut rng, *deterministic)?,
             };
-            space.clip(&mut a);
             let s = env.step(&a)?;
             out.push(
                 &obs,

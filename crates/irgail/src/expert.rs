@@ -44,6 +44,15 @@ pub struct Expert {
     pub run: RunInfo,
 }
 
+impl Expert {
+    /// The policy frozen for rollouts, with the observation statistics it was trained with
+    /// (where it normalised observations), clipping to `space`.
+    pub fn frozen(&self, space: irgail_core::BoxSpace) -> irgail_learn::ppo::FrozenPolicy<'_> {
+        let norm = self.state.cfg.norm_obs.then_some(&self.state.obs_norm);
+        irgail_learn::ppo::FrozenPolicy::new(&self.policy, norm, space)
+    }
+}
+
 /// Loads checkpoint `stem` from `dir` (`policy` for a finished run, `checkpoint` for the latest).
 pub fn load(dir: &Path, stem: &str) -> Result<Expert> {
     let (tensors, meta) = irgail_learn::checkpoint::load(dir, stem, &Device::Cpu)?;

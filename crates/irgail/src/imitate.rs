@@ -6,6 +6,7 @@
 //! (atomically, every `--checkpoint-every` iterations), and at the end `policy.{safetensors,json}`
 //! (loadable by `irgail evaluate`), `learning_curve.png` and `result.json` (the deterministic
 //! policy's return on the target).
+use crate::csv_log;
 use crate::expert::{code_version, RunInfo};
 use crate::RobotArgs;
 use anyhow::{bail, Context, Result};
@@ -180,29 +181,49 @@ pub fn load_repr(dir: &Path, family: Family, obs: ObsMode) -> Result<ReprModel> 
     )?)
 }
 
-const CSV_HEADER: &str = "update,global_step,episode_return,episode_length,episodes,mean_reward,disc_loss,disc_expert_accuracy,disc_agent_accuracy,domain_loss,policy_loss,value_loss,entropy,approx_kl,explained_variance,steps_per_second";
+/// One row of an imitation run's `progress.csv`.
+#[derive(Debug, Default, Serialize)]
+struct ProgressRow {
+    update: usize,
+    global_step: u64,
+    episode_return: f64,
+    episode_length: f64,
+    episodes: usize,
+    mean_reward: f64,
+    disc_loss: f64,
+    disc_expert_accuracy: f64,
+    disc_agent_accuracy: f64,
+    domain_loss: f64,
+    policy_loss: f64,
+    value_loss: f64,
+    entropy: f64,
+    approx_kl: f64,
+    explained_variance: f64,
+    steps_per_second: f64,
+}
 
-fn csv_row(s: &IterationStats) -> String {
-    let p = &s.ppo;
-    format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1}",
-        p.update,
-        p.global_step,
-        p.episode_return,
-        p.episode_length,
-        p.episodes,
-        s.mean_reward,
-        s.disc.loss,
-        s.disc.expert_accuracy,
-        s.disc.agent_accuracy,
-        s.disc.domain_loss,
-        p.policy_loss,
-        p.value_loss,
-        p.entropy,
-        p.approx_kl,
-        p.explained_variance,
-        p.steps_per_second
-    )
+impl From<&IterationStats> for ProgressRow {
+    fn from(s: &IterationStats) -> Self {
+        let p = &s.ppo;
+        Self {
+            update: p.update,
+            global_step: p.global_step,
+            episode_return: p.episode_return,
+            episode_length: p.episode_length,
+            episodes: p.episodes,
+            mean_reward: s.mean_reward,
+            disc_loss: s.disc.loss,
+            disc_expert_accuracy: s.disc.expert_accuracy,
+            disc_agent_accuracy: s.disc.agent_accuracy,
+            domain_loss: s.disc.domain_loss,
+            policy_loss: p.policy_loss,
+            value_loss: p.value_loss,
+            entropy: p.entropy,
+            approx_kl: p.approx_kl,
+            explained_variance: p.explained_variance,
+            steps_per_second: p.steps_per_second,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -317,10 +338,14 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             .context("checkpoint.json has no valid 'state' section")?;
         let ppo = Ppo::restore(state, &tensors, make_envs(cfg.num_envs)?, &Device::Cpu)?;
         let disc = Discriminator::restore(im_state.disc, &tensors, &Device::Cpu)?;
-        crate::csv_log::truncate(&log_path, CSV_HEADER, ppo.state.update)?;
+        crate::csv_log::truncate(
+            &log_path,
+            &csv_log::header::<ProgressRow>(),
+            ppo.state.update,
+        )?;
         (ppo, disc, Err(im_state.rng))
     } else {
-        std::fs::write(&log_path, format!("{CSV_HEADER}\n"))?;
+        std::fs::write(&log_path, csv_log::header::<ProgressRow>() + "\n")?;
         let ppo = Ppo::new(
             cfg.clone(),
             make_envs(cfg.num_envs)?,
@@ -374,7 +399,11 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             }
             Err(e) => return Err(e.into()),
         };
-        writeln!(log, "{}", csv_row(&stats))?;
+        writeln!(
+            log,
+            "{}",
+            csv_log::row(&ProgressRow::from(&stats), &[("steps_per_second", 1)])
+        )?;
         bar.set_position(stats.ppo.global_step);
         if let Some(p) = parent {
             p.inc(stats.ppo.global_step - before);

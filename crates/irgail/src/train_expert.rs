@@ -6,6 +6,7 @@
 //! `learning_curve.png`. Started again with the same `--out`, a killed run resumes from its
 //! checkpoint: the log is cut back to the checkpoint's update, so no row is lost or repeated;
 //! episodes that were in progress restart from fresh resets.
+use crate::csv_log;
 use crate::expert::{code_version, RunInfo};
 use crate::RobotArgs;
 use anyhow::{bail, Context, Result};
@@ -60,29 +61,12 @@ pub fn ppo_config(preset: &str, file: Option<&Path>, sets: &[String]) -> Result<
     Ok(cfg)
 }
 
-const CSV_HEADER: &str = "update,global_step,episode_return,episode_length,episodes,learning_rate,policy_loss,value_loss,entropy,approx_kl,clip_fraction,explained_variance,grad_norm,steps_per_second,rollout_seconds,update_seconds";
-
-fn csv_row(s: &UpdateStats) -> String {
-    format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1},{:.4},{:.4}",
-        s.update,
-        s.global_step,
-        s.episode_return,
-        s.episode_length,
-        s.episodes,
-        s.learning_rate,
-        s.policy_loss,
-        s.value_loss,
-        s.entropy,
-        s.approx_kl,
-        s.clip_fraction,
-        s.explained_variance,
-        s.grad_norm,
-        s.steps_per_second,
-        s.rollout_seconds,
-        s.update_seconds
-    )
-}
+/// `progress.csv`'s timing columns are written with these decimals (the rest in full).
+const DECIMALS: &[(&str, usize)] = &[
+    ("steps_per_second", 1),
+    ("rollout_seconds", 4),
+    ("update_seconds", 4),
+];
 
 fn make_envs(args: &TrainExpertArgs, n: usize) -> Result<Vec<RobotEnv>> {
     let config = args.robot.robot_config()?;
@@ -144,7 +128,11 @@ pub fn train(args: &TrainExpertArgs, parent: Option<&indicatif::ProgressBar>) ->
         }
         let envs = make_envs(args, state.cfg.num_envs)?;
         let ppo = Ppo::restore(state, &tensors, envs, &Device::Cpu)?;
-        crate::csv_log::truncate(&log_path, CSV_HEADER, ppo.state.update)?;
+        crate::csv_log::truncate(
+            &log_path,
+            &csv_log::header::<UpdateStats>(),
+            ppo.state.update,
+        )?;
         eprintln!(
             "resuming {} at update {} ({} steps)",
             args.out.display(),
@@ -153,7 +141,7 @@ pub fn train(args: &TrainExpertArgs, parent: Option<&indicatif::ProgressBar>) ->
         );
         ppo
     } else {
-        std::fs::write(&log_path, format!("{CSV_HEADER}\n"))?;
+        std::fs::write(&log_path, csv_log::header::<UpdateStats>() + "\n")?;
         Ppo::new(
             cfg.clone(),
             make_envs(args, cfg.num_envs)?,
@@ -184,7 +172,7 @@ pub fn train(args: &TrainExpertArgs, parent: Option<&indicatif::ProgressBar>) ->
             }
             Err(e) => return Err(e.into()),
         };
-        writeln!(log, "{}", csv_row(&stats))?;
+        writeln!(log, "{}", csv_log::row(&stats, DECIMALS))?;
         if let Some(p) = parent {
             p.inc(stats.global_step - bar.position());
         }

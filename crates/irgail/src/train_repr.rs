@@ -4,12 +4,13 @@
 //! estimates), `checkpoint.{safetensors,json}` (every `--checkpoint-every` steps, atomically;
 //! restarted with the same options a killed run resumes from it, the CSV cut back to its step),
 //! and at the end `repr.{safetensors,json}` and `invariance.json` (the held-out report).
+use crate::csv_log;
 use crate::expert::code_version;
 use anyhow::{bail, Result};
 use candle_core::Device;
 use irgail_core::dataset;
 use irgail_learn::repr::probe::report;
-use irgail_learn::repr::{DataInfo, ReprConfig, ReprTrainer};
+use irgail_learn::repr::{DataInfo, ReprConfig, ReprLosses, ReprTrainer};
 use irgail_robots::Family;
 use std::io::Write;
 use std::path::PathBuf;
@@ -44,9 +45,6 @@ pub fn config(sets: &[String]) -> Result<ReprConfig> {
     cfg.validate()?;
     Ok(cfg)
 }
-
-const HEADER: &str =
-    "step,total,rec_state,rec_next_state,rec_action,dynamics,kl_state,kl_action,mi_state,mi_action";
 
 pub fn run(args: &TrainReprArgs) -> Result<()> {
     let cfg = config(&args.sets)?;
@@ -91,10 +89,10 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
             );
         }
         tr.restore(&tensors, &meta["trainer"])?;
-        crate::csv_log::truncate(&log_path, HEADER, tr.step)?;
+        crate::csv_log::truncate(&log_path, &csv_log::header::<ReprLosses>(), tr.step)?;
         eprintln!("resuming {} at step {}", args.out.display(), tr.step);
     } else {
-        std::fs::write(&log_path, format!("{HEADER}\n"))?;
+        std::fs::write(&log_path, csv_log::header::<ReprLosses>() + "\n")?;
     }
     let save = |tr: &ReprTrainer, stem: &str| -> Result<()> {
         let meta = serde_json::json!({ "run": run, "trainer": tr.state_json() });
@@ -113,8 +111,7 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
             }
             Err(e) => return Err(e.into()),
         };
-        let terms: Vec<String> = l.terms().iter().map(f64::to_string).collect();
-        writeln!(log, "{},{}", l.step, terms.join(","))?;
+        writeln!(log, "{}", csv_log::row(&l, &[]))?;
         bar.set_position(l.step as u64);
         if l.step % 50 == 0 {
             bar.set_message(format!(

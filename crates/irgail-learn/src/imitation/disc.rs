@@ -12,10 +12,10 @@
 //! - `updates` Adam steps per PPO iteration on fresh minibatches of `batch_size` expert and
 //!   `batch_size` agent rows (authors' example code: 10 steps of batch 64, Adam 3e-4, 100-100 ReLU).
 use super::DiscConfig;
+use crate::adam::named_vars as named;
 use crate::adam::Adam;
 use crate::mlp::{Activation, Mlp};
 use crate::normalize::RunningMeanStd;
-use crate::repr::train::named_vars as named;
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor, D};
 use candle_nn::VarMap;
@@ -341,16 +341,7 @@ impl Discriminator {
             path: "(discriminator)".into(),
             why,
         };
-        for (k, v) in named(&me.vars) {
-            let key = format!("disc.{k}");
-            let t = tensors
-                .get(&key)
-                .ok_or_else(|| bad(format!("missing tensor '{key}'")))?;
-            if t.dims() != v.as_tensor().dims() {
-                return Err(bad(format!("tensor '{key}' has the wrong shape")));
-            }
-            v.set(t)?;
-        }
+        crate::checkpoint::load_into(&me.vars, "disc.", tensors).map_err(bad)?;
         me.opt
             .restore(state.adam_step, |k| {
                 tensors.get(&format!("disc.{k}")).cloned()

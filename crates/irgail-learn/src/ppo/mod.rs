@@ -8,6 +8,6 @@ pub mod rollout;
 pub mod trainer;
 
 pub use config::{PpoConfig, PRESETS};
-pub use eval::{evaluate, EvalResult};
+pub use eval::{evaluate, EvalResult, FrozenPolicy};
 pub use rollout::Rollout;
 pub use trainer::{Ppo, PpoState, UpdateStats};

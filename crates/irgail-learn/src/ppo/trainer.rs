@@ -14,7 +14,6 @@ use rand::SeedableRng;
 use rand_pcg::Pcg32;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
-use std::sync::Mutex;
 use std::time::Instant;
 
 /// Episodes kept for the "recent return" statistics.
@@ -421,24 +420,10 @@ impl<E: Env> Ppo<E> {
                     let grads = scaled.backward()?;
                     Ok((v_loss, scaled, grads))
                 };
+                // The critic on the pool's worker, the actor on this thread.
+                let (critic, actor) = irgail_core::fork_join::both(self.venv.pool(), critic, actor);
                 let ((pg_loss, diag, actor_grads), (v_loss, scaled_v, critic_grads)) =
-                    match self.venv.pool() {
-                        Some(pool) => {
-                            let (ra, rc) = (Mutex::new(None), Mutex::new(None));
-                            pool.run(&|i| match i {
-                                0 => *ra.lock().expect("actor slot") = Some(actor()),
-                                1 => *rc.lock().expect("critic slot") = Some(critic()),
-                                _ => {}
-                            });
-                            let (ra, rc) = (ra.into_inner(), rc.into_inner());
-                            let both = "both halves ran";
-                            (
-                                ra.expect("actor slot").expect(both)?,
-                                rc.expect("critic slot").expect(both)?,
-                            )
-                        }
-                        None => (actor()?, critic()?),
-                    };
+                    (actor?, critic?);
                 let loss_value = pg_loss.to_scalar::<f32>()? + scaled_v.to_scalar::<f32>()?;
                 if !loss_value.is_finite() {
                     return Err(LearnError::Diverged {
@@ -523,22 +508,8 @@ pub fn load_vars(
     policy: &ActorCritic,
     tensors: &std::collections::HashMap<String, Tensor>,
 ) -> Result<()> {
-    for (name, var) in policy.vars.data().lock().expect("var map lock").iter() {
-        let t = tensors.get(name).ok_or_else(|| LearnError::Checkpoint {
-            path: "(weights)".into(),
-            why: format!("missing tensor '{name}'"),
-        })?;
-        if t.dims() != var.as_tensor().dims() {
-            return Err(LearnError::Checkpoint {
-                path: "(weights)".into(),
-                why: format!(
-                    "tensor '{name}' has shape {:?}, this policy needs {:?}",
-                    t.dims(),
-                    var.as_tensor().dims()
-                ),
-            });
-        }
-        var.set(&t.to_dtype(candle_core::DType::F32)?)?;
-    }
-    Ok(())
+    crate::checkpoint::load_into(&policy.vars, "", tensors).map_err(|why| LearnError::Checkpoint {
+        path: "(weights)".into(),
+        why,
+    })
 }

@@ -162,14 +162,25 @@ pub(crate) fn reconstruction(
     Ok((rec, leading_columns(&dx, batch, z.len() / batch)))
 }
 
+/// The three codes of a main-step batch, or anything per code (their gradients).
+#[derive(Debug, Clone)]
+pub(crate) struct Codes<T> {
+    /// z_s, the code of s.
+    pub state: T,
+    /// z_a, the code of a.
+    pub action: T,
+    /// z_s', the code of s'.
+    pub next_state: T,
+}
+
 /// The coupling term λ2·½‖F(z_s, z_a) − z_s'‖² (rows averaged) + wd·½‖W_F‖² on the codes.
 pub(crate) struct Coupling {
     /// ½‖F(z_s, z_a) − z_s'‖², rows averaged.
     pub dynamics: f64,
     /// The whole term's value.
     pub value: f64,
-    /// Its gradients with respect to z_s, z_a and z_s'.
-    pub dz: (Vec<f32>, Vec<f32>, Vec<f32>),
+    /// Its gradients with respect to the three codes.
+    pub dz: Codes<Vec<f32>>,
     /// F's parameter gradients.
     pub grads: GradStore,
 }
@@ -178,11 +189,12 @@ impl Coupling {
     /// The term and its gradients for codes of `batch` rows.
     pub(crate) fn new(
         model: &ReprModel,
-        (zs, za, zs2): (&[f32], &[f32], &[f32]),
+        codes: Codes<&[f32]>,
         batch: usize,
         lambda_dyn: f32,
         weight_decay: f32,
     ) -> Result<Self> {
+        let (zs, za, zs2) = (codes.state, codes.action, codes.next_state);
         let (w, b) = (&model.dyn_w, &model.dyn_b);
         let (ds, da) = (zs.len() / batch, za.len() / batch);
         let x = rows_with(zs, za, batch);
@@ -222,11 +234,11 @@ impl Coupling {
         Ok(Self {
             dynamics,
             value: lambda_dyn as f64 * dynamics + weight_decay as f64 * l2,
-            dz: (
-                leading_columns(&dx, batch, ds),
-                dz_a,
-                dpred.iter().map(|g| -g).collect(),
-            ),
+            dz: Codes {
+                state: leading_columns(&dx, batch, ds),
+                action: dz_a,
+                next_state: dpred.iter().map(|g| -g).collect(),
+            },
             grads,
         })
     }

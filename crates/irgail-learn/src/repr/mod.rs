@@ -2,7 +2,11 @@
 //! conditioned on the robot's configuration, decoders, a latent dynamics model, and MINE
 //! estimates of I(z_s; c) and I(z_a; c) that the encoders minimise.
 mod by_hand;
+mod checkpoint;
 pub mod config;
+pub mod data;
+mod graph_step;
+mod hand_step;
 pub mod mine;
 pub mod model;
 pub mod probe;

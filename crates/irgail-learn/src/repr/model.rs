@@ -201,20 +201,7 @@ impl ReprModel {
             serde_json::from_value(state["norm"].clone()).map_err(|e| bad(format!("norm: {e}")))?;
         let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(0);
         let me = Self::new(cfg, dims, norm, &mut rng, device)?;
-        for (k, v) in me.vars.data().lock().expect("var map lock").iter() {
-            let key = format!("model.{k}");
-            let t = tensors
-                .get(&key)
-                .ok_or_else(|| bad(format!("missing tensor '{key}'")))?;
-            if t.dims() != v.as_tensor().dims() {
-                return Err(bad(format!(
-                    "tensor '{key}' has shape {:?}, expected {:?}",
-                    t.dims(),
-                    v.as_tensor().dims()
-                )));
-            }
-            v.set(t)?;
-        }
+        crate::checkpoint::load_into(&me.vars, "model.", tensors).map_err(bad)?;
         Ok(me)
     }
 

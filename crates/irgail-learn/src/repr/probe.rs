@@ -132,7 +132,12 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     let h = &tr.holdout;
     let rows: Vec<usize> = (0..h.c.len() / h.dims.2).collect();
     let dev = tr.model.device().clone();
-    let (s, a, s2, c) = h.batch(&rows, &dev)?;
+    let super::data::Rows {
+        s,
+        a,
+        s_next: s2,
+        c,
+    } = h.batch(&rows, &dev)?;
     let m = &tr.model;
     let (ms, ma, ms2) = (
         m.encode_state(&s, &c)?.mean,

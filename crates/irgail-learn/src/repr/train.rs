@@ -9,21 +9,19 @@
 //! MINE's bias-corrected surrogate, through the encoders (or detached when `mi_gradient` is off,
 //! as in the authors' code); (2) `mine_steps` steps of T_s and T_a maximising their bounds on
 //! fresh small stratified batches, with the encoders frozen (their samples detached).
-use super::by_hand::{reconstruction, Coupling, Posterior};
+use super::by_hand::Posterior;
 use super::config::{CScaling, MineInput, MineRows, ReprConfig, MINE_ACTIVATION};
-use super::mine::{Mine, MineSpec, MineTerms};
+use super::data::{gather, split_holdout, ReprData, Rows};
+use super::mine::{Mine, MineSpec};
 use super::model::{ReprModel, Standardizer};
-use crate::adam::Adam;
-use crate::mlp::Mlp;
+use crate::adam::{named_vars, Adam};
 use crate::{LearnError, Result};
-use candle_core::{backprop::GradStore, Device, Tensor};
-use candle_nn::VarMap;
+use candle_core::Device;
 use irgail_core::dataset::Transitions;
-use irgail_core::fork_join::ForkJoin;
+use irgail_core::fork_join::{both, ForkJoin};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 use serde::Serialize;
-use std::sync::Mutex;
 
 /// Loss terms of one step (one CSV row).
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -67,145 +65,6 @@ impl ReprLosses {
     }
 }
 
-/// Standardised training data grouped by robot, as tensors-to-be.
-pub struct ReprData {
-    /// Standardised s, a, s', c, row-major.
-    pub s: Vec<f32>,
-    /// Actions.
-    pub a: Vec<f32>,
-    /// Next states.
-    pub s_next: Vec<f32>,
-    /// Configurations.
-    pub c: Vec<f32>,
-    /// Row indices of each robot.
-    pub by_robot: Vec<Vec<usize>>,
-    /// The dataset's robot id of each entry of `by_robot`.
-    pub robot_ids: Vec<u32>,
-    /// (obs, act, cfg) dimensions.
-    pub dims: (usize, usize, usize),
-}
-
-impl ReprData {
-    /// Standardises the rows `rows` of `t` with `norm`.
-    pub fn new(
-        t: &Transitions,
-        rows: &[usize],
-        norm: &(Standardizer, Standardizer, Standardizer),
-    ) -> Self {
-        let (od, ad, cd) = (t.obs_dim, t.act_dim, t.cfg_dim);
-        let pick = |v: &[f32], w: usize| gather(v, w, rows);
-        let robots = rows
-            .iter()
-            .map(|&i| t.robot[i] as usize)
-            .max()
-            .map_or(0, |m| m + 1);
-        let mut by_robot = vec![Vec::new(); robots];
-        for (k, &i) in rows.iter().enumerate() {
-            by_robot[t.robot[i] as usize].push(k);
-        }
-        let robot_ids = (0..robots as u32)
-            .filter(|&r| !by_robot[r as usize].is_empty())
-            .collect();
-        by_robot.retain(|r| !r.is_empty());
-        Self {
-            s: norm.0.apply(&pick(&t.s, od)),
-            a: norm.1.apply(&pick(&t.a, ad)),
-            s_next: norm.0.apply(&pick(&t.s_next, od)),
-            c: norm.2.apply(&pick(&t.c, cd)),
-            by_robot,
-            robot_ids,
-            dims: (od, ad, cd),
-        }
-    }
-
-    /// (s, a, s', c) of the given rows, row-major.
-    pub fn rows(&self, rows: &[usize]) -> (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) {
-        let (od, ad, cd) = self.dims;
-        (
-            gather(&self.s, od, rows),
-            gather(&self.a, ad, rows),
-            gather(&self.s_next, od, rows),
-            gather(&self.c, cd, rows),
-        )
-    }
-
-    /// Tensors (s, a, s', c) of the given rows.
-    pub fn batch(&self, rows: &[usize], dev: &Device) -> Result<(Tensor, Tensor, Tensor, Tensor)> {
-        let (od, ad, cd) = self.dims;
-        let (s, a, s2, c) = self.rows(rows);
-        let n = rows.len();
-        Ok((
-            Tensor::from_vec(s, (n, od), dev)?,
-            Tensor::from_vec(a, (n, ad), dev)?,
-            Tensor::from_vec(s2, (n, od), dev)?,
-            Tensor::from_vec(c, (n, cd), dev)?,
-        ))
-    }
-
-    /// `per` rows from every robot, with replacement.
-    pub fn stratified(&self, per: usize, rng: &mut impl Rng) -> Vec<usize> {
-        self.stratified_among(per, None, rng)
-    }
-
-    /// `per` rows from every robot whose entry of `among` (indexed like `by_robot`) is true,
-    /// or from every robot when `among` is `None`; with replacement, in robot order.
-    pub fn stratified_among(
-        &self,
-        per: usize,
-        among: Option<&[bool]>,
-        rng: &mut impl Rng,
-    ) -> Vec<usize> {
-        self.by_robot
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| among.is_none_or(|m| m[*k]))
-            .flat_map(|(_, rows)| {
-                (0..per)
-                    .map(|_| rows[rng.random_range(0..rows.len())])
-                    .collect::<Vec<_>>()
-            })
-            .collect()
-    }
-}
-
-/// Rows `rows` of a row-major matrix `v` of width `w`, in that order.
-fn gather(v: &[f32], w: usize, rows: &[usize]) -> Vec<f32> {
-    let mut out = Vec::with_capacity(rows.len() * w);
-    for &i in rows {
-        out.extend_from_slice(&v[i * w..(i + 1) * w]);
-    }
-    out
-}
-
-/// Splits each robot's rows: the last `fraction` of them (in file order) are held out.
-pub fn split_holdout(t: &Transitions, fraction: f64) -> (Vec<usize>, Vec<usize>) {
-    let robots = t.robot.iter().copied().max().map_or(0, |m| m as usize + 1);
-    let mut by = vec![Vec::new(); robots];
-    for (i, &r) in t.robot.iter().enumerate() {
-        by[r as usize].push(i);
-    }
-    let (mut train, mut held) = (Vec::new(), Vec::new());
-    for rows in by {
-        let k = ((rows.len() as f64) * fraction).ceil() as usize;
-        let cut = rows
-            .len()
-            .saturating_sub(k.min(rows.len().saturating_sub(1)));
-        train.extend_from_slice(&rows[..cut]);
-        held.extend_from_slice(&rows[cut..]);
-    }
-    (train, held)
-}
-
-/// The variables of a var map with their names.
-pub(crate) fn named_vars(v: &VarMap) -> Vec<(String, candle_core::Var)> {
-    v.data()
-        .lock()
-        .expect("var map lock")
-        .iter()
-        .map(|(k, v)| (k.clone(), v.clone()))
-        .collect()
-}
-
 /// What the trainer knows of a dataset beyond its rows (from the dataset's header).
 #[derive(Debug, Clone, Default)]
 pub struct DataInfo {
@@ -225,12 +84,12 @@ pub struct ReprTrainer {
     pub mine_s: Mine,
     /// T_a.
     pub mine_a: Mine,
-    opt: Adam,
-    opt_ts: Adam,
-    opt_ta: Adam,
+    pub(super) opt: Adam,
+    pub(super) opt_ts: Adam,
+    pub(super) opt_ta: Adam,
     /// Steps done.
     pub step: usize,
-    rng: Pcg32,
+    pub(super) rng: Pcg32,
     /// Training rows, standardised.
     pub train: ReprData,
     /// Held-out rows, standardised.
@@ -242,7 +101,7 @@ pub struct ReprTrainer {
     pub threads: usize,
     /// The second thread, started at the first step with `threads` ≥ 2 and kept: the same
     /// half of each step runs on it every time, so its networks stay in its core's cache.
-    pool: Option<ForkJoin>,
+    pub(super) pool: Option<ForkJoin>,
 }
 
 impl ReprTrainer {
@@ -315,104 +174,9 @@ impl ReprTrainer {
             pool: None,
         })
     }
+}
 
-    /// All tensors of a checkpoint: networks (`model.*`, `mine_s.*`, `mine_a.*`) and the three
-    /// optimisers' moments (`opt.*`, `opt_ts.*`, `opt_ta.*`).
-    pub fn tensors(&self) -> Result<Vec<(String, Tensor)>> {
-        let mut out = Vec::new();
-        for (prefix, vars) in [
-            ("model", &self.model.vars),
-            ("mine_s", &self.mine_s.vars),
-            ("mine_a", &self.mine_a.vars),
-        ] {
-            for (k, v) in named_vars(vars) {
-                out.push((format!("{prefix}.{k}"), v.as_tensor().clone()));
-            }
-        }
-        for (prefix, opt) in [
-            ("opt", &self.opt),
-            ("opt_ts", &self.opt_ts),
-            ("opt_ta", &self.opt_ta),
-        ] {
-            out.extend(
-                opt.state()?
-                    .into_iter()
-                    .map(|(k, t)| (format!("{prefix}.{k}"), t)),
-            );
-        }
-        Ok(out)
-    }
-
-    /// Everything else a resumed run needs, as JSON.
-    pub fn state_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "cfg": self.model.cfg,
-            "dims": self.model.dims,
-            "norm": [self.model.norm.0, self.model.norm.1, self.model.norm.2],
-            "step": self.step,
-            "adam_steps": [self.opt.step, self.opt_ts.step, self.opt_ta.step],
-            "mine_ma": [self.mine_s.moving_average(), self.mine_a.moving_average()],
-            "rng": self.rng,
-        })
-    }
-
-    /// Restores a checkpoint written from [`ReprTrainer::tensors`] and [`ReprTrainer::state_json`]
-    /// onto a trainer built on the same data and settings.
-    pub fn restore(
-        &mut self,
-        tensors: &std::collections::HashMap<String, Tensor>,
-        state: &serde_json::Value,
-    ) -> Result<()> {
-        let bad = |why: String| LearnError::Checkpoint {
-            path: "(representation checkpoint)".into(),
-            why,
-        };
-        for (prefix, vars) in [
-            ("model", &self.model.vars),
-            ("mine_s", &self.mine_s.vars),
-            ("mine_a", &self.mine_a.vars),
-        ] {
-            for (k, v) in named_vars(vars) {
-                let key = format!("{prefix}.{k}");
-                let t = tensors
-                    .get(&key)
-                    .ok_or_else(|| bad(format!("missing tensor '{key}'")))?;
-                if t.dims() != v.as_tensor().dims() {
-                    return Err(bad(format!(
-                        "tensor '{key}' has shape {:?}, expected {:?}",
-                        t.dims(),
-                        v.as_tensor().dims()
-                    )));
-                }
-                v.set(t)?;
-            }
-        }
-        let steps: Vec<usize> = serde_json::from_value(state["adam_steps"].clone())
-            .map_err(|e| bad(format!("adam_steps: {e}")))?;
-        for ((prefix, opt), step) in [
-            ("opt", &mut self.opt),
-            ("opt_ts", &mut self.opt_ts),
-            ("opt_ta", &mut self.opt_ta),
-        ]
-        .into_iter()
-        .zip(steps)
-        {
-            opt.restore(step, |k| tensors.get(&format!("{prefix}.{k}")).cloned())
-                .map_err(bad)?;
-        }
-        let ma: Vec<Option<f64>> = serde_json::from_value(state["mine_ma"].clone())
-            .map_err(|e| bad(format!("mine_ma: {e}")))?;
-        self.mine_s
-            .set_moving_average(ma.first().copied().flatten());
-        self.mine_a.set_moving_average(ma.get(1).copied().flatten());
-        self.rng =
-            serde_json::from_value(state["rng"].clone()).map_err(|e| bad(format!("rng: {e}")))?;
-        self.step = state["step"]
-            .as_u64()
-            .ok_or_else(|| bad("no step".into()))? as usize;
-        Ok(())
-    }
-
+impl ReprTrainer {
     /// One encoder/decoder/dynamics step followed by the MINE steps.
     ///
     /// On the CPU the step is computed by hand ([`super::by_hand`]); elsewhere as one candle
@@ -437,13 +201,13 @@ impl ReprTrainer {
     }
 
     /// The main step's batch and the seeds of its three branches' noise (s, s', a).
-    fn draw_batch(&mut self, per_robot: usize) -> (Vec<usize>, [u64; 3]) {
+    pub(super) fn draw_batch(&mut self, per_robot: usize) -> (Vec<usize>, [u64; 3]) {
         let rows = self.train.stratified(per_robot, &mut self.rng);
         let seeds = [self.rng.random(), self.rng.random(), self.rng.random()];
         (rows, seeds)
     }
 
-    fn check_finite(&self, value: f64) -> Result<()> {
+    pub(super) fn check_finite(&self, value: f64) -> Result<()> {
         if value.is_finite() {
             Ok(())
         } else {
@@ -452,156 +216,6 @@ impl ReprTrainer {
                 what: format!("the representation loss ({value})"),
             })
         }
-    }
-
-    /// The main step by hand. The loss splits into three branches that share no computation
-    /// (s: Φ_s, Γ_s, KL_s and I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a and I(z_a; c)) and the
-    /// coupling term λ2·L_dyn(z_s, z_a, z_s') plus F's weight decay. The branches run forward,
-    /// and back through their decoders and T (on two threads when `threads` ≥ 2: s on one, s'
-    /// and a on the other); the coupling term's gradients with respect to the three codes are
-    /// added to each branch's, which then back-propagates through its encoder. Adam sums the
-    /// four gradient stores. Each branch draws its noise from its own generator, seeded here,
-    /// so results do not depend on the thread count.
-    fn hand_step(&mut self) -> Result<(ReprLosses, Vec<GradStore>)> {
-        let cfg = self.model.cfg.clone();
-        let (rows, seeds) = self.draw_batch(cfg.batch_per_robot);
-        let (s, a, s2, c) = self.train.rows(&rows);
-        let (b, c) = (rows.len(), &c[..]);
-        let m = &self.model;
-        let l_rec = cfg.lambda_recon;
-        let positions = self.mine_positions(cfg.batch_per_robot);
-        let reg = |mine| Regularisers {
-            mine,
-            lambda_kl: cfg.lambda_kl,
-            lambda_mi: cfg.lambda_disent,
-            mi_gradient: cfg.mi_gradient,
-            on_means: cfg.mine_input == MineInput::Mean,
-            rows: positions.as_deref(),
-        };
-        let (reg_s, reg_a) = (reg(&mut self.mine_s), reg(&mut self.mine_a));
-        let (st, act) = (
-            (&m.enc_s, &m.dec_s, cfg.z_state),
-            (&m.enc_a, &m.dec_a, cfg.z_action),
-        );
-        let state = move || HandBranch::forward(st, (&s, c), b, l_rec, Some(reg_s), seeds[0]);
-        let next_state = move || HandBranch::forward(st, (&s2, c), b, l_rec, None, seeds[1]);
-        let action = move || HandBranch::forward(act, (&a, c), b, 1.0, Some(reg_a), seeds[2]);
-        let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
-        let (mut bs, (mut bs2, mut ba)) = both(pool, state, || Ok((next_state()?, action()?)))?;
-        let coupling = Coupling::new(
-            m,
-            (&bs.post.z, &ba.post.z, &bs2.post.z),
-            b,
-            cfg.lambda_dyn as f32,
-            cfg.dyn_weight_decay as f32,
-        )?;
-        let value = bs.value + bs2.value + ba.value + coupling.value;
-        self.check_finite(value)?;
-        let (gs, ga, gs2) = &coupling.dz;
-        both(
-            pool,
-            || bs.finish(&m.enc_s, gs),
-            || Ok((bs2.finish(&m.enc_s, gs2)?, ba.finish(&m.enc_a, ga)?)),
-        )?;
-        let ((kl_s, mi_s), (kl_a, mi_a)) = (bs.regularisers(), ba.regularisers());
-        let out = ReprLosses {
-            step: self.step + 1,
-            // MINE's estimates in place of its surrogates (which, for DV, are offset by about
-            // −1 each and only there for their gradient).
-            total: value
-                + cfg.lambda_disent
-                    * (mi_s.estimate + mi_a.estimate - mi_s.surrogate - mi_a.surrogate),
-            rec_state: bs.rec,
-            rec_next_state: bs2.rec,
-            rec_action: ba.rec,
-            dynamics: coupling.dynamics,
-            kl_state: kl_s,
-            kl_action: kl_a,
-            mi_state: mi_s.estimate,
-            mi_action: mi_a.estimate,
-        };
-        Ok((out, vec![bs.grads, bs2.grads, ba.grads, coupling.grads]))
-    }
-
-    /// The main step's losses and gradient as one candle graph (any device): the reference
-    /// for [`ReprTrainer::hand_step`]. Same batch, same noise, same loss.
-    fn graph_step(&mut self) -> Result<(ReprLosses, Vec<GradStore>)> {
-        let cfg = self.model.cfg.clone();
-        let dev = self.model.device().clone();
-        let (rows, seeds) = self.draw_batch(cfg.batch_per_robot);
-        let (s, a, s2, c) = self.train.batch(&rows, &dev)?;
-        let m = &self.model;
-        let sq = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
-            Ok((x.sub(y)?.sqr()?.sum(1)?.mean_all()? * 0.5)?)
-        };
-        let positions = self.mine_positions(cfg.batch_per_robot);
-        let mi_rows = |x: &Tensor| -> Result<Tensor> {
-            match &positions {
-                None => Ok(x.clone()),
-                Some(p) => {
-                    let idx: Vec<u32> = p.iter().map(|&i| i as u32).collect();
-                    Ok(x.contiguous()?
-                        .index_select(&Tensor::from_vec(idx, p.len(), &dev)?, 0)?)
-                }
-            }
-        };
-        // What MINE measures of a posterior: its sample or its mean, on the MINE rows.
-        let mi_input = |z: &Tensor, mean: &Tensor| -> Result<Tensor> {
-            let code = if cfg.mine_input == MineInput::Mean {
-                mean
-            } else {
-                z
-            };
-            let code = mi_rows(code)?;
-            Ok(if cfg.mi_gradient { code } else { code.detach() })
-        };
-        let c_mi = mi_rows(&c)?;
-        // s: Φ_s, Γ_s, KL_s, I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a, I(z_a; c).
-        let mut rng = Pcg32::seed_from_u64(seeds[0]);
-        let g = m.encode_state(&s, &c)?;
-        let z_s = g.sample(&mut rng)?;
-        let rec_s = sq(&m.decode_state(&z_s, &c)?, &s)?;
-        let kl_s = g.kl_to_standard_normal()?.mean_all()?;
-        let mi_s = self
-            .mine_s
-            .eval(&mi_input(&z_s, &g.mean)?, &c_mi, &mut rng, false)?;
-        let mut rng = Pcg32::seed_from_u64(seeds[1]);
-        let z_s2 = m.encode_state(&s2, &c)?.sample(&mut rng)?;
-        let rec_s2 = sq(&m.decode_state(&z_s2, &c)?, &s2)?;
-        let mut rng = Pcg32::seed_from_u64(seeds[2]);
-        let g = m.encode_action(&a, &c)?;
-        let z_a = g.sample(&mut rng)?;
-        let rec_a = sq(&m.decode_action(&z_a, &c)?, &a)?;
-        let kl_a = g.kl_to_standard_normal()?.mean_all()?;
-        let mi_a = self
-            .mine_a
-            .eval(&mi_input(&z_a, &g.mean)?, &c_mi, &mut rng, false)?;
-        let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
-        let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
-            + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?
-                + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?)?;
-        let total = ((total + (&dynamics * cfg.lambda_dyn)?)?
-            + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
-        let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
-        let value = scalar(&total)?;
-        self.check_finite(value)?;
-        let out = ReprLosses {
-            step: self.step + 1,
-            total: value
-                + cfg.lambda_disent
-                    * (scalar(&mi_s.estimate)? + scalar(&mi_a.estimate)?
-                        - scalar(&mi_s.surrogate)?
-                        - scalar(&mi_a.surrogate)?),
-            rec_state: scalar(&rec_s)?,
-            rec_next_state: scalar(&rec_s2)?,
-            rec_action: scalar(&rec_a)?,
-            dynamics: scalar(&dynamics)?,
-            kl_state: scalar(&kl_s)?,
-            kl_action: scalar(&kl_a)?,
-            mi_state: scalar(&mi_s.estimate)?,
-            mi_action: scalar(&mi_a.estimate)?,
-        };
-        Ok((out, vec![total.backward()?]))
     }
 
     /// The `mine_steps` steps of T_s and T_a maximising their bounds, encoders frozen (by
@@ -627,7 +241,7 @@ impl ReprTrainer {
             })
             .collect();
         let on_means = self.model.cfg.mine_input == MineInput::Mean;
-        let (s, a, _, c) = self.train.rows(&rows);
+        let Rows { s, a, c, .. } = self.train.rows(&rows);
         let seeds: [u64; 2] = [self.rng.random(), self.rng.random()];
         let (model, n, c) = (&self.model, rows.len(), &c[..]);
         let (b, cd) = (n / steps, model.dims.2);
@@ -656,15 +270,15 @@ impl ReprTrainer {
             ascend(mine_a, opt_ta, &z, za, &mut rng)
         };
         let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
-        both(pool, state_half, action_half)?;
-        Ok(())
+        let (state, action) = both(pool, state_half, action_half);
+        state.and(action)
     }
 }
 
 impl ReprTrainer {
     /// The positions, in a main-step batch of `per` rows from every robot, of the rows the
     /// disentangle term sees (`None`: every row).
-    fn mine_positions(&self, per: usize) -> Option<Vec<usize>> {
+    pub(super) fn mine_positions(&self, per: usize) -> Option<Vec<usize>> {
         let mask = self.mine_robots.as_ref()?;
         Some(
             mask.iter()
@@ -732,163 +346,10 @@ fn mine_robots(rows: MineRows, info: &DataInfo, train: &ReprData) -> Result<Opti
     Ok(Some(mask))
 }
 
-/// Runs `first` and `second`: on the pool's worker and the calling thread when there is a
-/// pool, else one after the other. A panic in either is passed on to the caller.
-fn both<A: Send, B: Send>(
-    pool: Option<&ForkJoin>,
-    first: impl FnOnce() -> Result<A> + Send,
-    second: impl FnOnce() -> Result<B> + Send,
-) -> Result<(A, B)> {
-    let Some(pool) = pool.filter(|p| p.threads() >= 2) else {
-        return Ok((first()?, second()?));
-    };
-    type Slot<R> = Mutex<Option<std::thread::Result<Result<R>>>>;
-    let (jobs, a, b): (_, Slot<A>, Slot<B>) = (
-        Mutex::new((Some(first), Some(second))),
-        Mutex::new(None),
-        Mutex::new(None),
-    );
-    fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-        m.lock().expect("representation job slot")
-    }
-    pool.run(&|i| match i {
-        1 => {
-            let f = lock(&jobs).0.take();
-            *lock(&a) = f.map(|f| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
-        }
-        0 => {
-            let f = lock(&jobs).1.take();
-            *lock(&b) = f.map(|f| std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
-        }
-        _ => {}
-    });
-    let done = "both halves ran";
-    let (a, b) = (a.into_inner(), b.into_inner());
-    let (a, b) = (
-        a.expect("job slot").expect(done),
-        b.expect("job slot").expect(done),
-    );
-    let a = a.unwrap_or_else(|p| std::panic::resume_unwind(p));
-    let b = b.unwrap_or_else(|p| std::panic::resume_unwind(p));
-    Ok((a?, b?))
-}
-
-/// One branch of the hand-computed main step: its code's pass, ∂loss/∂z so far (decoder and
-/// MINE), the decoder's gradients, and the terms reported.
-struct HandBranch {
-    post: Posterior,
-    dz: Vec<f32>,
-    /// ∂loss/∂μ beyond what reaches μ through z (MINE on the means).
-    dmu: Option<Vec<f32>>,
-    grads: GradStore,
-    value: f64,
-    rec: f64,
-    /// The weight of the KL term (0 for the s' branch, which has none).
-    kl_weight: f32,
-    /// KL and MINE terms (state and action branches).
-    reg: Option<(f64, MineTerms)>,
-}
-
-/// The KL and MINE terms of a branch (state and action): T, the weights, and whether MINE's
-/// gradient reaches the code.
-struct Regularisers<'a> {
-    mine: &'a mut Mine,
-    lambda_kl: f64,
-    lambda_mi: f64,
-    mi_gradient: bool,
-    /// MINE measures the posterior means (else the samples).
-    on_means: bool,
-    /// The batch positions MINE sees (`None`: all).
-    rows: Option<&'a [usize]>,
-}
-
-impl HandBranch {
-    /// A branch's forward pass and its backward pass through the decoder (and T): the code of
-    /// `b` rows `(x, c)` from `enc` (`dim` wide, noise seeded by `seed`), ½‖Γ(z, c) − x‖²
-    /// weighted by `rec_weight`, and with `reg` the KL term and MINE's surrogate.
-    fn forward(
-        (enc, dec, dim): (&Mlp, &Mlp, usize),
-        (x, c): (&[f32], &[f32]),
-        b: usize,
-        rec_weight: f64,
-        reg: Option<Regularisers>,
-        seed: u64,
-    ) -> Result<Self> {
-        let mut rng = Pcg32::seed_from_u64(seed);
-        let post = Posterior::encode(enc, (x, c), b, dim, &mut rng)?;
-        let mut grads = GradStore::default();
-        let (rec, mut dz) = reconstruction(dec, (&post.z, c), x, b, rec_weight as f32, &mut grads)?;
-        let mut value = rec_weight * rec;
-        let (mut kl_weight, mut terms, mut dmu) = (0.0, None, None);
-        if let Some(r) = reg {
-            let kl = post.kl();
-            // MINE's input: the sample (borrowed) or the means, on every row or on `r.rows`
-            // (copied out only then): the default costs no copy on this per-step path.
-            let means = r.on_means.then(|| post.means());
-            let code = means.as_deref().unwrap_or(&post.z);
-            let picked = r
-                .rows
-                .map(|p| (gather(code, dim, p), gather(c, c.len() / b, p)));
-            let (zm, cm) = picked.as_ref().map_or((code, c), |(z, c)| (&z[..], &c[..]));
-            let mi = r
-                .mine
-                .descent_terms(zm, cm, zm.len() / dim, &mut rng, r.mi_gradient)?;
-            if let Some(d) = &mi.dz {
-                let l = r.lambda_mi as f32;
-                let target = if r.on_means {
-                    dmu.insert(vec![0.0f32; b * dim])
-                } else {
-                    &mut dz
-                };
-                let add =
-                    |t: &mut [f32], d: &[f32]| t.iter_mut().zip(d).for_each(|(g, d)| *g += l * d);
-                match r.rows {
-                    None => add(target, d),
-                    Some(p) => {
-                        for (&i, d) in p.iter().zip(d.chunks(dim)) {
-                            add(&mut target[i * dim..(i + 1) * dim], d);
-                        }
-                    }
-                }
-            }
-            value += r.lambda_kl * kl + r.lambda_mi * mi.surrogate;
-            kl_weight = r.lambda_kl as f32;
-            terms = Some((kl, mi));
-        }
-        Ok(Self {
-            post,
-            dz,
-            dmu,
-            grads,
-            value,
-            rec,
-            kl_weight,
-            reg: terms,
-        })
-    }
-
-    /// Adds the coupling term's `dz` and back-propagates through the encoder `enc` (with the
-    /// KL term's gradient where the branch has one).
-    fn finish(&mut self, enc: &Mlp, dz: &[f32]) -> Result<()> {
-        self.dz.iter_mut().zip(dz).for_each(|(g, d)| *g += d);
-        self.post.backward(
-            enc,
-            &self.dz,
-            self.dmu.as_deref(),
-            self.kl_weight,
-            &mut self.grads,
-        )
-    }
-
-    fn regularisers(&self) -> (f64, &MineTerms) {
-        let (kl, mi) = self.reg.as_ref().expect("a branch with KL and MINE terms");
-        (*kl, mi)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use candle_core::Tensor;
 
     /// Two robots whose states are a shifted copy of each other, for short trainer runs.
     fn two_robots() -> Transitions {

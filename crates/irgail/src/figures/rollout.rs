@@ -18,7 +18,7 @@ pub struct Visited {
 /// Rolls out the mean action of `expert` on `env`.
 pub fn visit(expert: &Expert, env: &mut RobotEnv, steps: usize, seed: u64) -> Result<Visited> {
     let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(seed);
-    let space = env.action_space().clone();
+    let mut frozen = expert.frozen(env.action_space().clone());
     let mut out = Visited {
         states: Vec::with_capacity(steps),
         obs: Vec::new(),
@@ -26,21 +26,8 @@ pub fn visit(expert: &Expert, env: &mut RobotEnv, steps: usize, seed: u64) -> Re
     };
     let mut episode = 0;
     let mut obs = env.reset(Some(seed));
-    let mut norm = Vec::new();
     for _ in 0..steps {
-        if expert.state.cfg.norm_obs {
-            expert.state.obs_norm.normalize_into(&obs, &mut norm);
-        } else {
-            norm = obs.iter().map(|&x| x as f32).collect();
-        }
-        let mut a: Vec<f64> = expert
-            .policy
-            .act(&norm, &mut rng, true)?
-            .actions
-            .iter()
-            .map(|&x| x as f64)
-            .collect();
-        space.clip(&mut a);
+        let a = frozen.act(&obs, &mut rng, true)?;
         out.states.push(env.state());
         out.obs.extend(obs.iter().map(|&x| x as f32));
         out.actions.extend(a.iter().map(|&x| x as f32));

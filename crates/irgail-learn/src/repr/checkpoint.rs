@@ -1,0 +1,92 @@
+//! A representation trainer's checkpoint: its tensors (networks and optimiser moments) and the
+//! JSON state beside them, and restoring both onto a trainer built on the same data.
+use super::train::ReprTrainer;
+use crate::adam::named_vars;
+use crate::{LearnError, Result};
+use candle_core::Tensor;
+
+impl ReprTrainer {
+    /// All tensors of a checkpoint: networks (`model.*`, `mine_s.*`, `mine_a.*`) and the three
+    /// optimisers' moments (`opt.*`, `opt_ts.*`, `opt_ta.*`).
+    pub fn tensors(&self) -> Result<Vec<(String, Tensor)>> {
+        let mut out = Vec::new();
+        for (prefix, vars) in [
+            ("model", &self.model.vars),
+            ("mine_s", &self.mine_s.vars),
+            ("mine_a", &self.mine_a.vars),
+        ] {
+            for (k, v) in named_vars(vars) {
+                out.push((format!("{prefix}.{k}"), v.as_tensor().clone()));
+            }
+        }
+        for (prefix, opt) in [
+            ("opt", &self.opt),
+            ("opt_ts", &self.opt_ts),
+            ("opt_ta", &self.opt_ta),
+        ] {
+            out.extend(
+                opt.state()?
+                    .into_iter()
+                    .map(|(k, t)| (format!("{prefix}.{k}"), t)),
+            );
+        }
+        Ok(out)
+    }
+
+    /// Everything else a resumed run needs, as JSON.
+    pub fn state_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "cfg": self.model.cfg,
+            "dims": self.model.dims,
+            "norm": [self.model.norm.0, self.model.norm.1, self.model.norm.2],
+            "step": self.step,
+            "adam_steps": [self.opt.step, self.opt_ts.step, self.opt_ta.step],
+            "mine_ma": [self.mine_s.moving_average(), self.mine_a.moving_average()],
+            "rng": self.rng,
+        })
+    }
+
+    /// Restores a checkpoint written from [`ReprTrainer::tensors`] and [`ReprTrainer::state_json`]
+    /// onto a trainer built on the same data and settings.
+    pub fn restore(
+        &mut self,
+        tensors: &std::collections::HashMap<String, Tensor>,
+        state: &serde_json::Value,
+    ) -> Result<()> {
+        let bad = |why: String| LearnError::Checkpoint {
+            path: "(representation checkpoint)".into(),
+            why,
+        };
+        for (prefix, vars) in [
+            ("model", &self.model.vars),
+            ("mine_s", &self.mine_s.vars),
+            ("mine_a", &self.mine_a.vars),
+        ] {
+            crate::checkpoint::load_into(vars, &format!("{prefix}."), tensors).map_err(bad)?;
+        }
+        let steps: Vec<usize> = serde_json::from_value(state["adam_steps"].clone())
+            .map_err(|e| bad(format!("adam_steps: {e}")))?;
+        for ((prefix, opt), step) in [
+            ("opt", &mut self.opt),
+            ("opt_ts", &mut self.opt_ts),
+            ("opt_ta", &mut self.opt_ta),
+        ]
+        .into_iter()
+        .zip(steps)
+        {
+            opt.restore(step, |k| tensors.get(&format!("{prefix}.{k}")).cloned())
+                .map_err(bad)?;
+        }
+        let ma: Vec<Option<f64>> = serde_json::from_value(state["mine_ma"].clone())
+            .map_err(|e| bad(format!("mine_ma: {e}")))?;
+        self.mine_s
+            .set_moving_average(ma.first().copied().flatten());
+        self.mine_a.set_moving_average(ma.get(1).copied().flatten());
+        self.rng =
+            serde_json::from_value(state["rng"].clone()).map_err(|e| bad(format!("rng: {e}")))?;
+        self.step = state["step"]
+            .as_u64()
+            .ok_or_else(|| bad("no step".into()))? as usize;
+        Ok(())
+    }
+}

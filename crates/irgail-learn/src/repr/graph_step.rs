@@ -1,0 +1,98 @@
+//! The main step as one candle graph (any device): the reference the hand-computed step is
+//! tested against.
+use super::config::MineInput;
+use super::data::Rows;
+use super::train::ReprTrainer;
+use super::ReprLosses;
+use crate::Result;
+use candle_core::{backprop::GradStore, Tensor};
+use rand::SeedableRng;
+use rand_pcg::Pcg32;
+
+impl ReprTrainer {
+    /// The main step's losses and gradient as one candle graph (any device): the reference
+    /// for [`ReprTrainer::hand_step`]. Same batch, same noise, same loss.
+    pub(super) fn graph_step(&mut self) -> Result<(ReprLosses, Vec<GradStore>)> {
+        let cfg = self.model.cfg.clone();
+        let dev = self.model.device().clone();
+        let (rows, seeds) = self.draw_batch(cfg.batch_per_robot);
+        let Rows {
+            s,
+            a,
+            s_next: s2,
+            c,
+        } = self.train.batch(&rows, &dev)?;
+        let m = &self.model;
+        let sq = |x: &Tensor, y: &Tensor| -> Result<Tensor> {
+            Ok((x.sub(y)?.sqr()?.sum(1)?.mean_all()? * 0.5)?)
+        };
+        let positions = self.mine_positions(cfg.batch_per_robot);
+        let mi_rows = |x: &Tensor| -> Result<Tensor> {
+            match &positions {
+                None => Ok(x.clone()),
+                Some(p) => {
+                    let idx: Vec<u32> = p.iter().map(|&i| i as u32).collect();
+                    Ok(x.contiguous()?
+                        .index_select(&Tensor::from_vec(idx, p.len(), &dev)?, 0)?)
+                }
+            }
+        };
+        // What MINE measures of a posterior: its sample or its mean, on the MINE rows.
+        let mi_input = |z: &Tensor, mean: &Tensor| -> Result<Tensor> {
+            let code = if cfg.mine_input == MineInput::Mean {
+                mean
+            } else {
+                z
+            };
+            let code = mi_rows(code)?;
+            Ok(if cfg.mi_gradient { code } else { code.detach() })
+        };
+        let c_mi = mi_rows(&c)?;
+        // s: Φ_s, Γ_s, KL_s, I(z_s; c); s': Φ_s, Γ_s; a: Φ_a, Γ_a, KL_a, I(z_a; c).
+        let mut rng = Pcg32::seed_from_u64(seeds[0]);
+        let g = m.encode_state(&s, &c)?;
+        let z_s = g.sample(&mut rng)?;
+        let rec_s = sq(&m.decode_state(&z_s, &c)?, &s)?;
+        let kl_s = g.kl_to_standard_normal()?.mean_all()?;
+        let mi_s = self
+            .mine_s
+            .eval(&mi_input(&z_s, &g.mean)?, &c_mi, &mut rng, false)?;
+        let mut rng = Pcg32::seed_from_u64(seeds[1]);
+        let z_s2 = m.encode_state(&s2, &c)?.sample(&mut rng)?;
+        let rec_s2 = sq(&m.decode_state(&z_s2, &c)?, &s2)?;
+        let mut rng = Pcg32::seed_from_u64(seeds[2]);
+        let g = m.encode_action(&a, &c)?;
+        let z_a = g.sample(&mut rng)?;
+        let rec_a = sq(&m.decode_action(&z_a, &c)?, &a)?;
+        let kl_a = g.kl_to_standard_normal()?.mean_all()?;
+        let mi_a = self
+            .mine_a
+            .eval(&mi_input(&z_a, &g.mean)?, &c_mi, &mut rng, false)?;
+        let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
+        let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
+            + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?
+                + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?)?;
+        let total = ((total + (&dynamics * cfg.lambda_dyn)?)?
+            + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
+        let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
+        let value = scalar(&total)?;
+        self.check_finite(value)?;
+        let out = ReprLosses {
+            step: self.step + 1,
+            total: value
+                + cfg.lambda_disent
+                    * (scalar(&mi_s.estimate)? + scalar(&mi_a.estimate)?
+                        - scalar(&mi_s.surrogate)?
+                        - scalar(&mi_a.surrogate)?),
+            rec_state: scalar(&rec_s)?,
+            rec_next_state: scalar(&rec_s2)?,
+            rec_action: scalar(&rec_a)?,
+            dynamics: scalar(&dynamics)?,
+            kl_state: scalar(&kl_s)?,
+            kl_action: scalar(&kl_a)?,
+            mi_state: scalar(&mi_s.estimate)?,
+            mi_action: scalar(&mi_a.estimate)?,
+        };
+        Ok((out, vec![total.backward()?]))
+    }
+}
