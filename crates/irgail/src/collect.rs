@@ -163,7 +163,64 @@ fn source(config: &RobotConfig, policy: Option<&Path>, seed: u64) -> RobotSource
     }
 }
 
+/// One expert's demonstrations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExpertDemos {
+    /// The expert's robot.
+    pub robot: RobotConfig,
+    /// Episodes it demonstrated.
+    pub episodes: usize,
+    /// Their mean return.
+    pub return_mean: f64,
+    /// Their return's standard deviation.
+    pub return_std: f64,
+}
+
+/// What `collect` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollectOutput {
+    /// `demos.safetensors`.
+    pub demos: PathBuf,
+    /// Demonstration transitions.
+    pub demo_transitions: usize,
+    /// Demonstration episodes.
+    pub demo_episodes: usize,
+    /// Each expert's demonstrations.
+    pub experts: Vec<ExpertDemos>,
+    /// `repr.safetensors` (written last: the stage's completion marker).
+    pub repr: PathBuf,
+    /// Representation transitions.
+    pub repr_transitions: usize,
+    /// Random-policy robots in the representation data.
+    pub random_robots: usize,
+    /// Experts whose rollouts are in the representation data.
+    pub repr_experts: usize,
+}
+
+/// `irgail collect`: collects and prints what was written.
 pub fn run(args: &CollectArgs) -> Result<()> {
+    let o = collect(args)?;
+    for (i, e) in o.experts.iter().enumerate() {
+        println!(
+            "expert {i} ({}): {} demonstrations, return {:.1} ± {:.1}",
+            e.robot, e.episodes, e.return_mean, e.return_std
+        );
+    }
+    println!(
+        "{}: {} transitions ({} episodes); {}: {} transitions from {} random robots and {} experts",
+        o.demos.display(),
+        o.demo_transitions,
+        o.demo_episodes,
+        o.repr.display(),
+        o.repr_transitions,
+        o.random_robots,
+        o.repr_experts
+    );
+    Ok(())
+}
+
+/// Collects the demonstrations, TPIL's negatives and the representation data of `args`.
+pub fn collect(args: &CollectArgs) -> Result<CollectOutput> {
     if args.trajectories < args.experts.len() {
         bail!(
             "--trajectories {} is fewer than the {} experts: every expert needs at least one",
@@ -196,6 +253,7 @@ pub fn run(args: &CollectArgs) -> Result<()> {
     // Demonstrations.
     let mut demos = Transitions::new(od, ad, cfg_dim);
     let mut sources = Vec::new();
+    let mut demo_experts = Vec::new();
     let mut next_episode = 0;
     for (i, (e, dir)) in experts.iter().zip(&args.experts).enumerate() {
         let episodes =
@@ -217,10 +275,12 @@ pub fn run(args: &CollectArgs) -> Result<()> {
             &mut demos,
         )?;
         let (m, s) = crate::demo::mean_std(&returns);
-        println!(
-            "expert {i} ({}): {episodes} demonstrations, return {m:.1} ± {s:.1}",
-            e.run.robot
-        );
+        demo_experts.push(ExpertDemos {
+            robot: e.run.robot.clone(),
+            episodes,
+            return_mean: m,
+            return_std: s,
+        });
         sources.push(source(&e.run.robot, Some(dir), seed));
     }
     let demo_path = args.out.join("demos.safetensors");
@@ -328,23 +388,22 @@ pub fn run(args: &CollectArgs) -> Result<()> {
             "representation training data",
         ),
     )?;
-    println!(
-        "{}: {} transitions ({} episodes); {}: {} transitions from {} random robots and {} experts",
-        demo_path.display(),
-        demos.len(),
-        demos
+    Ok(CollectOutput {
+        demos: demo_path,
+        demo_transitions: demos.len(),
+        demo_episodes: demos
             .episode
             .iter()
             .collect::<std::collections::BTreeSet<_>>()
             .len(),
-        repr_path.display(),
-        repr.len(),
-        robots.len(),
-        if args.expert_repr_steps > 0 {
+        experts: demo_experts,
+        repr: repr_path,
+        repr_transitions: repr.len(),
+        random_robots: robots.len(),
+        repr_experts: if args.expert_repr_steps > 0 {
             experts.len()
         } else {
             0
-        }
-    );
-    Ok(())
+        },
+    })
 }

@@ -82,12 +82,39 @@ fn save(dir: &Path, stem: &str, ppo: &Ppo<RobotEnv>, run: &RunInfo) -> Result<()
 }
 
 pub fn run(args: &TrainExpertArgs) -> Result<()> {
-    train(args, None)
+    let e = train(args, None)?;
+    println!(
+        "trained {} for {} steps: recent return {:.1}, length {:.0}; policy in {}",
+        e.family,
+        e.steps,
+        e.recent_return,
+        e.recent_length,
+        e.dir.display()
+    );
+    Ok(())
+}
+
+/// What a finished expert run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExpertOutput {
+    /// The run directory (`policy.safetensors`/`.json`, `progress.csv`, `learning_curve.png`).
+    pub dir: PathBuf,
+    /// The robot family.
+    pub family: irgail_robots::Family,
+    /// Environment steps taken.
+    pub steps: u64,
+    /// Mean return of the last finished training episodes.
+    pub recent_return: f64,
+    /// Their mean length.
+    pub recent_length: f64,
 }
 
 /// Trains (or resumes) the run of `args`; `parent` (an experiment's overall bar) is advanced by
 /// the environment steps taken.
-pub fn train(args: &TrainExpertArgs, parent: Option<&indicatif::ProgressBar>) -> Result<()> {
+pub fn train(
+    args: &TrainExpertArgs,
+    parent: Option<&indicatif::ProgressBar>,
+) -> Result<ExpertOutput> {
     let config = args.robot.robot_config()?;
     let cfg = ppo_config(&args.preset, args.ppo_config.as_deref(), &args.sets)?;
     std::fs::create_dir_all(&args.out)
@@ -209,12 +236,12 @@ pub fn train(args: &TrainExpertArgs, parent: Option<&indicatif::ProgressBar>) ->
             args.seed
         ),
     )?;
-    let (r, l) = ppo.recent_means();
-    println!(
-        "trained {} for {} steps: recent return {r:.1}, length {l:.0}; policy in {}",
-        config.family(),
-        ppo.state.global_step,
-        args.out.display()
-    );
-    Ok(())
+    let (recent_return, recent_length) = ppo.recent_means();
+    Ok(ExpertOutput {
+        dir: args.out.clone(),
+        family: config.family(),
+        steps: ppo.state.global_step,
+        recent_return,
+        recent_length,
+    })
 }

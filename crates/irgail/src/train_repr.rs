@@ -9,7 +9,7 @@ use crate::expert::code_version;
 use anyhow::{bail, Result};
 use candle_core::Device;
 use irgail_core::dataset;
-use irgail_learn::repr::probe::report;
+use irgail_learn::repr::probe::{report, InvarianceReport};
 use irgail_learn::repr::{DataInfo, ReprConfig, ReprLosses, ReprTrainer};
 use irgail_robots::Family;
 use std::io::Write;
@@ -46,7 +46,31 @@ pub fn config(sets: &[String]) -> Result<ReprConfig> {
     Ok(cfg)
 }
 
+/// `irgail train-repr`: trains and prints the invariance report.
 pub fn run(args: &TrainReprArgs) -> Result<()> {
+    let rep = train(args)?;
+    println!(
+        "invariance report (held-out, {} transitions):",
+        rep.holdout_transitions
+    );
+    println!(
+        "  reconstruction: state {:.4}, action {:.4}; latent dynamics {:.4}",
+        rep.rec_state, rep.rec_action, rep.dynamics
+    );
+    println!(
+        "  probe R² for c: from z_s {:.3} (raw states {:.3}); from z_a {:.3} (raw actions {:.3})",
+        rep.r2_c_from_z_state, rep.r2_c_from_state, rep.r2_c_from_z_action, rep.r2_c_from_action
+    );
+    println!(
+        "  probe R² for c from the mean encodings: μ_s {:.3}, μ_a {:.3}",
+        rep.r2_c_from_mean_z_state, rep.r2_c_from_mean_z_action
+    );
+    Ok(())
+}
+
+/// Trains (or resumes) the representation of `args`; returns its invariance report (also
+/// written to `invariance.json`, last: the stage's completion marker).
+pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
     let cfg = config(&args.sets)?;
     let path = args.data.join("repr.safetensors");
     let (data, header) = dataset::load(&path)?;
@@ -131,21 +155,5 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
     let rep = report(&tr, args.seed + 17)?;
     let text = serde_json::to_string_pretty(&rep)?;
     irgail_learn::checkpoint::write_atomic(&args.out.join("invariance.json"), text.as_bytes())?;
-    println!(
-        "invariance report (held-out, {} transitions):",
-        rep.holdout_transitions
-    );
-    println!(
-        "  reconstruction: state {:.4}, action {:.4}; latent dynamics {:.4}",
-        rep.rec_state, rep.rec_action, rep.dynamics
-    );
-    println!(
-        "  probe R² for c: from z_s {:.3} (raw states {:.3}); from z_a {:.3} (raw actions {:.3})",
-        rep.r2_c_from_z_state, rep.r2_c_from_state, rep.r2_c_from_z_action, rep.r2_c_from_action
-    );
-    println!(
-        "  probe R² for c from the mean encodings: μ_s {:.3}, μ_a {:.3}",
-        rep.r2_c_from_mean_z_state, rep.r2_c_from_mean_z_action
-    );
-    Ok(())
+    Ok(rep)
 }

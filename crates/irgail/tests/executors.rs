@@ -99,6 +99,35 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
 
     ok(&experiment(&par, &["--jobs", "2"]));
     assert_eq!(results(&par), results(&seq), "--jobs 2 changed the results");
+    // The sequential run's jobs are visible to --status too.
+    let status = irgail()
+        .args(["experiment", "--status", "--out"])
+        .arg(&seq)
+        .output()
+        .unwrap();
+    ok(&status);
+    let text = String::from_utf8_lossy(&status.stdout);
+    for stage in [
+        "experts",
+        "collect",
+        "repr",
+        "reference",
+        "imitate",
+        "results",
+    ] {
+        let summary = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(stage) && l.contains(" done, "))
+            .unwrap_or_else(|| panic!("no {stage} summary in {text}"));
+        assert!(
+            summary.contains(" 0 failed, 0 started, 0 pending"),
+            "{text}"
+        );
+    }
+    assert_eq!(
+        std::fs::read_to_string(seq.join("jobs/collect.exit")).unwrap(),
+        "0"
+    );
     let status = irgail()
         .args(["experiment", "--status", "--out"])
         .arg(&par)

@@ -58,6 +58,32 @@ fn log_path(out: &Path, id: &str) -> PathBuf {
     out.join("jobs").join(format!("{id}.log"))
 }
 
+/// Runs `job` in this process, recording it for `--status` as the other executors do: a log
+/// file when it starts (naming where its output went) and its exit code when it ends.
+pub fn run_in_process(
+    out: &Path,
+    s: &Setup,
+    job: &Job,
+    quiet: bool,
+    overall: &indicatif::ProgressBar,
+) -> Result<()> {
+    if job.is_done() {
+        return jobs::run_job(out, s, job, quiet, overall);
+    }
+    std::fs::create_dir_all(out.join("jobs"))?;
+    std::fs::write(
+        log_path(out, &job.id),
+        format!(
+            "run by the sequential executor (process {}); its output went to that process's terminal\n",
+            std::process::id()
+        ),
+    )?;
+    let ran = jobs::run_job(out, s, job, quiet, overall);
+    let code = if ran.is_ok() { "0" } else { "1" };
+    irgail_learn::checkpoint::write_atomic(&exit_path(out, &job.id), code.as_bytes())?;
+    ran
+}
+
 /// `irgail experiment --out DIR --job ID`: runs one job whose dependencies are done.
 pub fn run_one(out: &Path, id: &str, quiet: bool) -> Result<()> {
     let s = load_setup(out)?;

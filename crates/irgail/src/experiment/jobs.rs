@@ -301,7 +301,7 @@ pub fn run_job(
             quiet,
             overall,
         ),
-        Work::Collect => collect::run(&CollectArgs {
+        Work::Collect => collect::collect(&CollectArgs {
             robot: s.family,
             obs: s.obs,
             experts: (0..s.experts.len()).map(|i| expert_dir(out, i)).collect(),
@@ -322,15 +322,17 @@ pub fn run_job(
             expert_repr_steps: p.expert_repr_steps,
             negative_steps: p.negative_steps,
             seed: 0,
-        }),
-        Work::Repr(name, seed) => train_repr::run(&TrainReprArgs {
+        })
+        .map(|_| ()),
+        Work::Repr(name, seed) => train_repr::train(&TrainReprArgs {
             data: out.join("data"),
             out: repr_dir(out, name, *seed),
             sets: repr_sets(s, name),
             seed: *seed,
             checkpoint_every: 500,
             quiet,
-        }),
+        })
+        .map(|_| ()),
         Work::Reference => reference(out, s).map(|_| ()),
         Work::Imitate(mode, t, v, seed) => {
             let a = run_args(out, s, *mode, *t, *v, *seed, quiet);

@@ -401,7 +401,7 @@ pub fn run(args: &ExperimentArgs) -> Result<Results> {
         let ran_any = all.iter().any(|j| !j.is_done());
         for (k, job) in all.iter().enumerate() {
             say(format!("job {}/{n_jobs}: {}", k + 1, job.id));
-            jobs::run_job(&out, &s, job, args.quiet, &overall)?;
+            executor::run_in_process(&out, &s, job, args.quiet, &overall)?;
         }
         overall.finish_and_clear();
         executor::finish(&out, started, ran_any)

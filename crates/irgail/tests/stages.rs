@@ -1,0 +1,133 @@
+//! The pipeline's stages called as a library (no binary, no stdout): each typed config goes in,
+//! each stage's typed output comes back and agrees with the files it wrote. Real MuJoCo,
+//! InvertedPendulum, small budgets.
+use irgail::collect::{self, CollectArgs};
+use irgail::imitate::{self, ImitateArgs, LatentInput};
+use irgail::train_expert::{self, TrainExpertArgs};
+use irgail::train_repr::{self, TrainReprArgs};
+use irgail::RobotArgs;
+use irgail_core::dataset;
+use irgail_learn::imitation::Method;
+use irgail_robots::{Family, ObsMode};
+
+fn robot(config: &str) -> RobotArgs {
+    RobotArgs {
+        robot: Family::InvertedPendulum,
+        config: config.into(),
+        obs: ObsMode::Angle,
+    }
+}
+
+#[test]
+fn expert_collect_representation_and_imitation_return_what_they_wrote() {
+    let root = std::env::temp_dir().join(format!("irgail-stages-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let mut experts = Vec::new();
+    for (k, config) in ["pole_length=1.5,gear=1.2", "pole_length=2,gear=0.8"]
+        .into_iter()
+        .enumerate()
+    {
+        let dir = root.join(format!("expert_{k}"));
+        let e = train_expert::train(
+            &TrainExpertArgs {
+                robot: robot(config),
+                steps: 30_000,
+                seed: 1 + k as u64,
+                out: dir.clone(),
+                preset: "default".into(),
+                ppo_config: None,
+                sets: vec![],
+                checkpoint_every: 10,
+                quiet: true,
+            },
+            None,
+        )
+        .unwrap();
+        // 15 rollouts of 2048 steps: the first 2048-step rollout past 30 000.
+        assert_eq!(e.steps, 30_720);
+        assert_eq!(e.family, Family::InvertedPendulum);
+        assert!(e.dir.join("policy.safetensors").exists());
+        experts.push(dir);
+    }
+
+    let data = collect::collect(&CollectArgs {
+        robot: Family::InvertedPendulum,
+        obs: ObsMode::Angle,
+        experts: experts.clone(),
+        out: root.join("data"),
+        trajectories: 5,
+        random_robots: 3,
+        random_steps: 200,
+        space_robots: 0,
+        extra_robots: vec![],
+        expert_repr_steps: 100,
+        negative_steps: 100,
+        seed: 0,
+    })
+    .unwrap();
+    // 5 demonstrations over 2 experts: 3 and 2.
+    let episodes: Vec<usize> = data.experts.iter().map(|e| e.episodes).collect();
+    assert_eq!(episodes, [3, 2]);
+    assert_eq!(data.demo_episodes, 5);
+    // Experts trained this long balance (the return is the episode length, 1000 at most).
+    for e in &data.experts {
+        assert!(
+            e.return_mean >= 500.0,
+            "demonstration return {}",
+            e.return_mean
+        );
+    }
+    let (demos, _) = dataset::load(&data.demos).unwrap();
+    assert_eq!(demos.len(), data.demo_transitions);
+    let (repr, header) = dataset::load(&data.repr).unwrap();
+    assert_eq!(repr.len(), data.repr_transitions);
+    assert_eq!(data.random_robots, 3);
+    assert_eq!(data.repr_experts, 2);
+    assert_eq!(header.robots.len(), 3 + 2);
+    assert_eq!(data.repr_transitions, 3 * 200 + 2 * 100);
+
+    let rep = train_repr::train(&TrainReprArgs {
+        data: root.join("data"),
+        out: root.join("repr"),
+        sets: vec!["steps=40".into()],
+        seed: 1,
+        checkpoint_every: 20,
+        quiet: true,
+    })
+    .unwrap();
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("repr/invariance.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        written["holdout_transitions"].as_u64(),
+        Some(rep.holdout_transitions as u64)
+    );
+    assert!(rep.holdout_transitions > 0 && rep.rec_state.is_finite());
+
+    let run = imitate::train(
+        &ImitateArgs {
+            method: Method::Irgail,
+            robot: robot("pole_length=1.75,gear=1"),
+            data: root.join("data"),
+            repr: Some(root.join("repr")),
+            steps: 4096,
+            seed: 1,
+            out: root.join("run"),
+            preset: "default".into(),
+            sets: vec![],
+            disc_sets: vec![],
+            latent: LatentInput::Sample,
+            eval_episodes: 3,
+            checkpoint_every: 10,
+            quiet: true,
+        },
+        None,
+    )
+    .unwrap();
+    assert_eq!((run.steps, run.returns.len()), (4096, 3));
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("run/result.json")).unwrap())
+            .unwrap();
+    assert_eq!(written["return_mean"].as_f64(), Some(run.return_mean));
+    let _ = std::fs::remove_dir_all(&root);
+}
