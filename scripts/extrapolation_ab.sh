@@ -6,7 +6,9 @@
 # same robots, same seeds, so the same policies), which must have run first.
 #
 #   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
-#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets
+#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets ours2_logit
+# Arms that change only the imitation stage (logit: paper's data and representations;
+# ours2_logit: ours2's) reuse that arm's data and representations too (copied in).
 # IRGAIL_JOBS=N runs N jobs of an arm at once (--jobs N; results are the same).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -21,6 +23,7 @@ esac
 for arm in "$@"; do
     out=runs/ab/${family}_$arm
     variants=(--variants irgail)
+    same=
     case $arm in
     paper) sets=() variants=(--variants gail,tpil,irgail) ;;
     space) sets=(--set repr.c_scaling=space) ;;
@@ -28,7 +31,8 @@ for arm in "$@"; do
     minerows) sets=(--set repr.mine_rows=random) ;;
     mean) sets=(--set repr.mine_input=mean) ;;
     meanmean) sets=(--set repr.mine_input=mean --set imitate.latent=mean) ;;
-    logit) sets=(--set disc.reward=logit) ;;
+    logit) sets=(--set disc.reward=logit) same=paper ;;
+    ours2_logit) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set disc.reward=logit) same=ours2 ;;
     ours) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     ours_all) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) variants=() ;;
     ours2) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
@@ -40,6 +44,11 @@ for arm in "$@"; do
     if [ "$arm" != paper ]; then
         for d in experts references; do
             [ -d "$out/$d" ] || cp -r "runs/ab/${family}_paper/$d" "$out/$d"
+        done
+    fi
+    if [ -n "$same" ]; then
+        for d in data repr; do
+            [ -d "$out/$d" ] || cp -r "runs/ab/${family}_$same/$d" "$out/$d"
         done
     fi
     echo "$(date -u +%FT%TZ) start $out" >&2
