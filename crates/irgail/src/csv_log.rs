@@ -64,10 +64,13 @@ impl std::fmt::Display for Value {
 
 /// (name, value) of every field of a flat struct of numbers, booleans and strings.
 fn fields<R: Serialize>(row: &R) -> Vec<(String, Value)> {
-    let mut out = Fields(Vec::new());
-    row.serialize(&mut out)
-        .unwrap_or_else(|e| panic!("a CSV row type must be a flat struct of scalars: {e}"));
-    out.0
+    let mut out = Vec::new();
+    row.serialize(Ser {
+        out: &mut out,
+        field: None,
+    })
+    .unwrap_or_else(|e| panic!("a CSV row type must be a flat struct of scalars: {e}"));
+    out
 }
 
 #[derive(Debug)]
@@ -85,11 +88,22 @@ impl ser::Error for Unsupported {
     }
 }
 
-/// Collects the fields of the struct serialized into it.
-struct Fields(Vec<(String, Value)>);
+/// Serializes a row (`field` = `None`: it must be a struct) or one of its fields (a scalar,
+/// appended to `out` under the field's name).
+struct Ser<'a> {
+    out: &'a mut Vec<(String, Value)>,
+    field: Option<&'static str>,
+}
 
-/// Serializes one scalar field into its [`Value`].
-struct Scalar;
+impl Ser<'_> {
+    fn push(self, v: Value) -> Result<(), Unsupported> {
+        let name = self
+            .field
+            .ok_or_else(|| Unsupported("a row that is not a struct".into()))?;
+        self.out.push((name.to_string(), v));
+        Ok(())
+    }
+}
 
 fn unsupported<T>(what: &str) -> Result<T, Unsupported> {
     Err(Unsupported(format!("{what} is not a CSV column")))
@@ -97,60 +111,57 @@ fn unsupported<T>(what: &str) -> Result<T, Unsupported> {
 
 macro_rules! display_scalars {
     ($($method:ident: $ty:ty),*) => {$(
-        fn $method(self, v: $ty) -> Result<Value, Unsupported> {
-            Ok(Value::Text(v.to_string()))
+        fn $method(self, v: $ty) -> Result<(), Unsupported> {
+            self.push(Value::Text(v.to_string()))
         }
     )*};
 }
 
-impl ser::Serializer for Scalar {
-    type Ok = Value;
+impl ser::Serializer for Ser<'_> {
+    type Ok = ();
     type Error = Unsupported;
-    type SerializeSeq = Impossible<Value, Unsupported>;
-    type SerializeTuple = Impossible<Value, Unsupported>;
-    type SerializeTupleStruct = Impossible<Value, Unsupported>;
-    type SerializeTupleVariant = Impossible<Value, Unsupported>;
-    type SerializeMap = Impossible<Value, Unsupported>;
-    type SerializeStruct = Impossible<Value, Unsupported>;
-    type SerializeStructVariant = Impossible<Value, Unsupported>;
+    type SerializeSeq = Impossible<(), Unsupported>;
+    type SerializeTuple = Impossible<(), Unsupported>;
+    type SerializeTupleStruct = Impossible<(), Unsupported>;
+    type SerializeTupleVariant = Impossible<(), Unsupported>;
+    type SerializeMap = Impossible<(), Unsupported>;
+    type SerializeStruct = Self;
+    type SerializeStructVariant = Impossible<(), Unsupported>;
 
     display_scalars!(serialize_bool: bool, serialize_i8: i8, serialize_i16: i16, serialize_i32: i32,
         serialize_i64: i64, serialize_u8: u8, serialize_u16: u16, serialize_u32: u32,
-        serialize_u64: u64, serialize_char: char, serialize_str: &str);
-    fn serialize_f32(self, v: f32) -> Result<Value, Unsupported> {
-        Ok(Value::Text(v.to_string()))
+        serialize_u64: u64, serialize_f32: f32, serialize_char: char, serialize_str: &str);
+    fn serialize_f64(self, v: f64) -> Result<(), Unsupported> {
+        self.push(Value::Float(v))
     }
-    fn serialize_f64(self, v: f64) -> Result<Value, Unsupported> {
-        Ok(Value::Float(v))
-    }
-    fn serialize_bytes(self, _: &[u8]) -> Result<Value, Unsupported> {
+    fn serialize_bytes(self, _: &[u8]) -> Result<(), Unsupported> {
         unsupported("bytes")
     }
-    fn serialize_none(self) -> Result<Value, Unsupported> {
-        Ok(Value::Text(String::new()))
+    fn serialize_none(self) -> Result<(), Unsupported> {
+        self.push(Value::Text(String::new()))
     }
-    fn serialize_some<T: ?Sized + Serialize>(self, v: &T) -> Result<Value, Unsupported> {
+    fn serialize_some<T: ?Sized + Serialize>(self, v: &T) -> Result<(), Unsupported> {
         v.serialize(self)
     }
-    fn serialize_unit(self) -> Result<Value, Unsupported> {
-        Ok(Value::Text(String::new()))
+    fn serialize_unit(self) -> Result<(), Unsupported> {
+        self.push(Value::Text(String::new()))
     }
-    fn serialize_unit_struct(self, _: &'static str) -> Result<Value, Unsupported> {
-        Ok(Value::Text(String::new()))
+    fn serialize_unit_struct(self, _: &'static str) -> Result<(), Unsupported> {
+        self.push(Value::Text(String::new()))
     }
     fn serialize_unit_variant(
         self,
         _: &'static str,
         _: u32,
         variant: &'static str,
-    ) -> Result<Value, Unsupported> {
-        Ok(Value::Text(variant.to_string()))
+    ) -> Result<(), Unsupported> {
+        self.push(Value::Text(variant.to_string()))
     }
     fn serialize_newtype_struct<T: ?Sized + Serialize>(
         self,
         _: &'static str,
         v: &T,
-    ) -> Result<Value, Unsupported> {
+    ) -> Result<(), Unsupported> {
         v.serialize(self)
     }
     fn serialize_newtype_variant<T: ?Sized + Serialize>(
@@ -159,7 +170,7 @@ impl ser::Serializer for Scalar {
         _: u32,
         _: &'static str,
         _: &T,
-    ) -> Result<Value, Unsupported> {
+    ) -> Result<(), Unsupported> {
         unsupported("an enum with data")
     }
     fn serialize_seq(self, _: Option<usize>) -> Result<Self::SerializeSeq, Unsupported> {
@@ -187,12 +198,11 @@ impl ser::Serializer for Scalar {
     fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, Unsupported> {
         unsupported("a map")
     }
-    fn serialize_struct(
-        self,
-        name: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeStruct, Unsupported> {
-        unsupported(&format!("a nested struct ({name})"))
+    fn serialize_struct(self, name: &'static str, _: usize) -> Result<Self, Unsupported> {
+        match self.field {
+            None => Ok(self),
+            Some(_) => unsupported(&format!("a nested struct ({name})")),
+        }
     }
     fn serialize_struct_variant(
         self,
@@ -205,7 +215,7 @@ impl ser::Serializer for Scalar {
     }
 }
 
-impl ser::SerializeStruct for &mut Fields {
+impl ser::SerializeStruct for Ser<'_> {
     type Ok = ();
     type Error = Unsupported;
     fn serialize_field<T: ?Sized + Serialize>(
@@ -213,109 +223,13 @@ impl ser::SerializeStruct for &mut Fields {
         key: &'static str,
         value: &T,
     ) -> Result<(), Unsupported> {
-        let v = value.serialize(Scalar)?;
-        self.0.push((key.to_string(), v));
-        Ok(())
+        value.serialize(Ser {
+            out: self.out,
+            field: Some(key),
+        })
     }
     fn end(self) -> Result<(), Unsupported> {
         Ok(())
-    }
-}
-
-macro_rules! not_a_struct {
-    ($($method:ident($($arg:ty),*)),*) => {$(
-        fn $method(self, $(_: $arg),*) -> Result<(), Unsupported> {
-            unsupported("a row that is not a struct")
-        }
-    )*};
-}
-
-impl ser::Serializer for &mut Fields {
-    type Ok = ();
-    type Error = Unsupported;
-    type SerializeSeq = Impossible<(), Unsupported>;
-    type SerializeTuple = Impossible<(), Unsupported>;
-    type SerializeTupleStruct = Impossible<(), Unsupported>;
-    type SerializeTupleVariant = Impossible<(), Unsupported>;
-    type SerializeMap = Impossible<(), Unsupported>;
-    type SerializeStruct = Self;
-    type SerializeStructVariant = Impossible<(), Unsupported>;
-
-    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, Unsupported> {
-        Ok(self)
-    }
-    not_a_struct!(
-        serialize_bool(bool),
-        serialize_i8(i8),
-        serialize_i16(i16),
-        serialize_i32(i32),
-        serialize_i64(i64),
-        serialize_u8(u8),
-        serialize_u16(u16),
-        serialize_u32(u32),
-        serialize_u64(u64),
-        serialize_f32(f32),
-        serialize_f64(f64),
-        serialize_char(char),
-        serialize_str(&str),
-        serialize_bytes(&[u8]),
-        serialize_none(),
-        serialize_unit(),
-        serialize_unit_struct(&'static str),
-        serialize_unit_variant(&'static str, u32, &'static str)
-    );
-    fn serialize_some<T: ?Sized + Serialize>(self, _: &T) -> Result<(), Unsupported> {
-        unsupported("a row that is not a struct")
-    }
-    fn serialize_newtype_struct<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        v: &T,
-    ) -> Result<(), Unsupported> {
-        v.serialize(self)
-    }
-    fn serialize_newtype_variant<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: &T,
-    ) -> Result<(), Unsupported> {
-        unsupported("a row that is not a struct")
-    }
-    fn serialize_seq(self, _: Option<usize>) -> Result<Self::SerializeSeq, Unsupported> {
-        unsupported("a row that is not a struct")
-    }
-    fn serialize_tuple(self, _: usize) -> Result<Self::SerializeTuple, Unsupported> {
-        unsupported("a row that is not a struct")
-    }
-    fn serialize_tuple_struct(
-        self,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeTupleStruct, Unsupported> {
-        unsupported("a row that is not a struct")
-    }
-    fn serialize_tuple_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeTupleVariant, Unsupported> {
-        unsupported("a row that is not a struct")
-    }
-    fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, Unsupported> {
-        unsupported("a row that is not a struct")
-    }
-    fn serialize_struct_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeStructVariant, Unsupported> {
-        unsupported("a row that is not a struct")
     }
 }
 
