@@ -4,10 +4,13 @@
 # extrapolation target, one seed, two runs at a time; then a deterministic 10-episode
 # evaluation. Prints CSV: variant,robot,steps,wall_s,steps_per_s,return_mean,return_std.
 #
-#   bench/half_cheetah_presets.sh [STEPS] [OUT_DIR]     (default 1000000, a temporary folder)
+#   [SEED=1] [VARIANTS=tuned,default,...] bench/half_cheetah_presets.sh [STEPS] [OUT_DIR]
+#   (STEPS default 1000000, OUT_DIR default a temporary folder)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 steps=${1:-1000000}
+seed=${SEED:-1}
+only=${VARIANTS:-}
 out=${2:-$(mktemp -d)}
 bin=${IRGAIL_BIN:-$root/target/release/irgail}
 [ -x "$bin" ] || { echo "$bin missing: cargo build --release -p irgail" >&2; exit 1; }
@@ -27,12 +30,12 @@ robots=(
 
 one() {
   IFS='|' read -r name preset sets rname config <<<"$1"
-  local dir="$out/${name}_$rname" args=()
+  local dir="$out/${name}_${rname}_seed_$seed" args=()
   for s in $sets; do args+=(--set "$s"); done
   local t0 t1 ev
   t0=$(date +%s.%N)
   "$bin" train-expert --robot half_cheetah --config "$config" --preset "$preset" "${args[@]}" \
-    --steps "$steps" --seed 1 --out "$dir" --quiet >"$dir.log" 2>&1
+    --steps "$steps" --seed "$seed" --out "$dir" --quiet >"$dir.log" 2>&1
   t1=$(date +%s.%N)
   ev=$("$bin" evaluate --policy "$dir" --episodes 10 --deterministic 2>/dev/null |
     sed -n 's/.*return \([-0-9.]*\) ± \([0-9.]*\).*/\1,\2/p')
@@ -40,10 +43,11 @@ one() {
     'BEGIN { printf "%s,%s,%d,%.1f,%.0f,%s\n", n, r, s, b - a, s / (b - a), e }'
 }
 export -f one
-export out steps bin
+export out steps bin seed
 
 echo "variant,robot,steps,wall_s,steps_per_s,return_mean,return_std"
 for v in "${variants[@]}"; do
+  [ -z "$only" ] || [[ ",$only," == *",${v%%|*},"* ]] || continue
   for r in "${robots[@]}"; do
     echo "$v|$r"
   done

@@ -20,10 +20,16 @@ fn learner(seed: u64, steps: u64) -> Ppo<PointMass> {
 }
 
 fn learner_on(seed: u64, steps: u64, env_threads: usize) -> Ppo<PointMass> {
+    learner_with(4, seed, steps, env_threads)
+}
+
+fn learner_with(n_envs: usize, seed: u64, steps: u64, env_threads: usize) -> Ppo<PointMass> {
     irgail_learn::single_threaded_numerics();
-    let envs = (0..4).map(|_| PointMass::new(50)).collect();
+    let envs = (0..n_envs).map(|_| PointMass::new(50)).collect();
     let cfg = PpoConfig {
         env_threads,
+        num_envs: n_envs,
+        num_steps: 512 / n_envs,
         ..config()
     };
     Ppo::new(cfg, envs, steps, seed, &Device::Cpu).unwrap()
@@ -84,6 +90,21 @@ fn the_same_seed_gives_the_same_run() {
 fn two_threads_give_the_same_run_as_one() {
     let run = |threads| {
         let mut ppo = learner_on(3, 4 * 128 * 3, threads);
+        (0..3)
+            .map(|_| {
+                let s = ppo.train_iteration().unwrap();
+                (s.episode_return, s.policy_loss, s.value_loss, s.grad_norm)
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(1), run(2));
+}
+
+/// With one env the update still takes a second thread (its own), with the same results.
+#[test]
+fn one_env_with_two_threads_gives_the_same_run_as_one_thread() {
+    let run = |threads| {
+        let mut ppo = learner_with(1, 5, 512 * 3, threads);
         (0..3)
             .map(|_| {
                 let s = ppo.train_iteration().unwrap();

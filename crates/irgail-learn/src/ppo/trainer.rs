@@ -89,6 +89,8 @@ pub struct Ppo<E: Env> {
     pub state: PpoState,
     opt: Adam,
     venv: ThreadedVecEnv<E>,
+    /// The update's second thread when the env pool has none (one env, `env_threads` ≥ 2).
+    update_pool: Option<irgail_core::fork_join::ForkJoin>,
     obs: Vec<f64>,
     low: Vec<f64>,
     high: Vec<f64>,
@@ -145,6 +147,17 @@ impl<E: Env> Ppo<E> {
         let space = envs[0].action_space().clone();
         let n = envs.len();
         let mut venv = ThreadedVecEnv::new(envs, state.cfg.env_threads)?;
+        // The update splits into two halves (actor, critic) whatever the env count.
+        let update_pool = if venv.pool().is_none() && state.cfg.env_threads >= 2 {
+            Some(
+                irgail_core::fork_join::ForkJoin::new(2).map_err(|source| LearnError::Io {
+                    context: "starting the PPO update's second thread".into(),
+                    source,
+                })?,
+            )
+        } else {
+            None
+        };
         // A resumed run restarts its episodes from fresh resets, seeded by (seed, update).
         let obs = venv.reset(state.seed.wrapping_add((state.update as u64) << 20));
         Ok(Self {
@@ -152,6 +165,7 @@ impl<E: Env> Ppo<E> {
             state,
             opt,
             venv,
+            update_pool,
             obs,
             low: space.low,
             high: space.high,
@@ -421,7 +435,8 @@ impl<E: Env> Ppo<E> {
                     Ok((v_loss, scaled, grads))
                 };
                 // The critic on the pool's worker, the actor on this thread.
-                let (critic, actor) = irgail_core::fork_join::both(self.venv.pool(), critic, actor);
+                let pool = self.venv.pool().or(self.update_pool.as_ref());
+                let (critic, actor) = irgail_core::fork_join::both(pool, critic, actor);
                 let ((pg_loss, diag, actor_grads), (v_loss, scaled_v, critic_grads)) =
                     (actor?, critic?);
                 let loss_value = pg_loss.to_scalar::<f32>()? + scaled_v.to_scalar::<f32>()?;

@@ -61,12 +61,15 @@ pub struct Plan {
 }
 
 /// The PPO preset of a family's experts and learners: CleanRL's defaults, except Swimmer
-/// (γ 0.9999 needed) and HalfCheetah, where rl-zoo's tuned settings were clearly better at 1M
-/// steps (docs/ppo.md: 5029 vs 1783).
+/// (γ 0.9999 needed). HalfCheetah uses the defaults too: rl-zoo's tuned preset is far better
+/// on Gymnasium's own cheetah (5029 vs 1783 at 1M steps, docs/benchmarks.md), but on the
+/// enlarged cheetahs the experiments train (a robot of B and the largest extrapolation target)
+/// the defaults gave 6875 / 9012 and 7771 / 7757 (seeds 1 / 2) against the tuned preset's 8837
+/// and 7284 (seed 1), at 1/7.8 of the cost (57 s against 455 s per 1M steps;
+/// bench/half_cheetah_presets.sh, docs/benchmarks.md).
 pub fn preset(family: Family) -> &'static str {
     match family {
         Family::Swimmer => "swimmer",
-        Family::HalfCheetah => "half_cheetah",
         _ => "default",
     }
 }
