@@ -13,6 +13,10 @@ pub enum Budget {
     Smoke,
     /// About an hour per family on 2 cores: usable experts, short imitation.
     Small,
+    /// Twice `small` in every stage (experts at the paper's 2M steps, the authors' 10 000
+    /// representation steps), meant to fit the whole Table 1 in a day of 2 cores (an estimate,
+    /// docs/imitation.md).
+    Table,
     /// The paper's scale (hours to days on 2 cores).
     Paper,
 }
@@ -22,6 +26,7 @@ impl std::fmt::Display for Budget {
         f.write_str(match self {
             Budget::Smoke => "smoke",
             Budget::Small => "small",
+            Budget::Table => "table",
             Budget::Paper => "paper",
         })
     }
@@ -106,6 +111,20 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
             3,
             10,
         ),
+        Budget::Table => (
+            match family {
+                InvertedPendulum => 300_000,
+                _ => 2_000_000,
+            },
+            match family {
+                InvertedPendulum => 200_000,
+                InvertedDoublePendulum => 600_000,
+                _ => 1_000_000,
+            },
+            10_000,
+            3,
+            10,
+        ),
         Budget::Paper => (
             match family {
                 InvertedPendulum => 300_000,
@@ -135,5 +154,30 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
         targets_per_mode: targets,
         eval_episodes: eval,
         random_eval_episodes: 20,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_budget_doubles_every_stage_of_small() {
+        for family in Family::ALL {
+            let (s, t) = (
+                plan(family, Budget::Small, 10, 3),
+                plan(family, Budget::Table, 10, 3),
+            );
+            assert_eq!(t.expert_steps, 2 * s.expert_steps, "{family}");
+            assert_eq!(t.imitation_steps, 2 * s.imitation_steps, "{family}");
+            assert_eq!(t.repr_steps, 2 * s.repr_steps, "{family}");
+            assert_eq!(
+                (t.targets_per_mode, t.eval_episodes, &t.preset),
+                (s.targets_per_mode, s.eval_episodes, &s.preset)
+            );
+        }
+        // The paper's expert budget, the authors' representation steps.
+        let t = plan(Family::Hopper, Budget::Table, 11, 3);
+        assert_eq!((t.expert_steps, t.repr_steps), (2_000_000, 10_000));
     }
 }

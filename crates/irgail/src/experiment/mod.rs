@@ -53,7 +53,7 @@ pub struct ExperimentArgs {
     /// Observation mode.
     #[arg(long, default_value = "keypoint")]
     pub obs: ObsMode,
-    /// Budget: smoke (minutes), small (about an hour), paper.
+    /// Budget: smoke (minutes), small (about an hour per column), table (twice small: the whole Table 1 in about a day), paper.
     #[arg(long, default_value = "smoke")]
     pub budget: Budget,
     /// Imitation seeds per (variant, target): 1..=K.
