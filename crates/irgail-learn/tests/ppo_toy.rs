@@ -84,35 +84,28 @@ fn the_same_seed_gives_the_same_run() {
     assert_ne!(a, run(8));
 }
 
+/// Three iterations' statistics of a learner with `n_envs` envs on `threads` threads.
+fn three_iterations(n_envs: usize, seed: u64, threads: usize) -> Vec<(f64, f64, f64, f64)> {
+    let mut ppo = learner_with(n_envs, seed, 512 * 3, threads);
+    (0..3)
+        .map(|_| {
+            let s = ppo.train_iteration().unwrap();
+            (s.episode_return, s.policy_loss, s.value_loss, s.grad_norm)
+        })
+        .collect()
+}
+
 /// With two threads the envs step in parallel and the actor's and critic's gradients are
 /// computed on separate threads; nothing may change but the speed.
 #[test]
 fn two_threads_give_the_same_run_as_one() {
-    let run = |threads| {
-        let mut ppo = learner_on(3, 4 * 128 * 3, threads);
-        (0..3)
-            .map(|_| {
-                let s = ppo.train_iteration().unwrap();
-                (s.episode_return, s.policy_loss, s.value_loss, s.grad_norm)
-            })
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(run(1), run(2));
+    assert_eq!(three_iterations(4, 3, 1), three_iterations(4, 3, 2));
 }
 
 /// With one env the update still takes a second thread (its own), with the same results.
 #[test]
 fn one_env_with_two_threads_gives_the_same_run_as_one_thread() {
-    let run = |threads| {
-        let mut ppo = learner_with(1, 5, 512 * 3, threads);
-        (0..3)
-            .map(|_| {
-                let s = ppo.train_iteration().unwrap();
-                (s.episode_return, s.policy_loss, s.value_loss, s.grad_norm)
-            })
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(run(1), run(2));
+    assert_eq!(three_iterations(1, 5, 1), three_iterations(1, 5, 2));
 }
 
 /// An environment whose rewards turn NaN after a while, to make the loss diverge.
