@@ -197,6 +197,50 @@ pub struct CollectOutput {
     pub repr_experts: usize,
 }
 
+impl CollectOutput {
+    /// The experts whose mean demonstration return is below `fraction` of the best expert's
+    /// (with non-negative best returns): their demonstrations show another behaviour than the
+    /// best expert's, and the pooled demonstrations mix them.
+    pub fn weak_experts(&self, fraction: f64) -> Vec<usize> {
+        let best = self
+            .experts
+            .iter()
+            .map(|e| e.return_mean)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if best <= 0.0 {
+            return Vec::new();
+        }
+        (0..self.experts.len())
+            .filter(|&i| self.experts[i].return_mean < fraction * best)
+            .collect()
+    }
+
+    /// A warning naming the weak experts (see [`CollectOutput::weak_experts`]), if any.
+    pub fn weak_expert_warning(&self) -> Option<String> {
+        let weak = self.weak_experts(WEAK_EXPERT_FRACTION);
+        if weak.is_empty() {
+            return None;
+        }
+        let best = self
+            .experts
+            .iter()
+            .map(|e| e.return_mean)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let list: Vec<String> = weak
+            .iter()
+            .map(|&i| format!("expert {i} ({:.1})", self.experts[i].return_mean))
+            .collect();
+        Some(format!(
+            "warning: {} demonstrate(s) below {:.0} % of the best expert's return {best:.1}: the pooled demonstrations mix behaviours (train the experts longer, or use other seeds)",
+            list.join(", "),
+            WEAK_EXPERT_FRACTION * 100.0
+        ))
+    }
+}
+
+/// An expert below this fraction of the best expert's demonstration return is reported.
+pub const WEAK_EXPERT_FRACTION: f64 = 0.6;
+
 /// `irgail collect`: collects and prints what was written.
 pub fn run(args: &CollectArgs) -> Result<()> {
     let o = collect(args)?;
@@ -205,6 +249,9 @@ pub fn run(args: &CollectArgs) -> Result<()> {
             "expert {i} ({}): {} demonstrations, return {:.1} ± {:.1}",
             e.robot, e.episodes, e.return_mean, e.return_std
         );
+    }
+    if let Some(w) = o.weak_expert_warning() {
+        eprintln!("{w}");
     }
     println!(
         "{}: {} transitions ({} episodes); {}: {} transitions from {} random robots and {} experts",
@@ -406,4 +453,46 @@ pub fn collect(args: &CollectArgs) -> Result<CollectOutput> {
             0
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn output(returns: &[f64]) -> CollectOutput {
+        CollectOutput {
+            demos: PathBuf::from("demos.safetensors"),
+            demo_transitions: 0,
+            demo_episodes: 0,
+            experts: returns
+                .iter()
+                .map(|&r| ExpertDemos {
+                    robot: RobotConfig::default_for(Family::Swimmer),
+                    episodes: 8,
+                    return_mean: r,
+                    return_std: 1.0,
+                })
+                .collect(),
+            repr: PathBuf::from("repr.safetensors"),
+            repr_transitions: 0,
+            random_robots: 0,
+            repr_experts: 0,
+        }
+    }
+
+    #[test]
+    fn experts_far_below_the_best_are_named() {
+        // The Swimmer (A) column's experts: two never found the fast gait.
+        let o = output(&[152.0, 110.0, 339.0, 350.0]);
+        assert_eq!(o.weak_experts(0.6), [0, 1]);
+        let w = o.weak_expert_warning().unwrap();
+        assert!(w.contains("expert 0 (152.0), expert 1 (110.0)"), "{w}");
+        assert!(w.contains("best expert's return 350.0"), "{w}");
+        // The keypoint Swimmer's: all competent.
+        assert!(output(&[290.0, 316.0, 330.0, 344.0])
+            .weak_expert_warning()
+            .is_none());
+        // Returns at or below zero give no ratio to compare.
+        assert!(output(&[-5.0, -50.0]).weak_experts(0.6).is_empty());
+    }
 }

@@ -323,7 +323,11 @@ pub fn run_job(
             negative_steps: p.negative_steps,
             seed: 0,
         })
-        .map(|_| ()),
+        .map(|o| {
+            if let Some(w) = o.weak_expert_warning() {
+                overall.suspend(|| eprintln!("{w}"));
+            }
+        }),
         Work::Repr(name, seed) => train_repr::train(&TrainReprArgs {
             data: out.join("data"),
             out: repr_dir(out, name, *seed),
