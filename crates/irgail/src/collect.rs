@@ -107,11 +107,8 @@ pub fn rollout(
         let mut ret = 0.0;
         loop {
             let a = match &mut frozen {
-                None => {
-                    let mut a = space.sample(&mut rng);
-                    space.clip(&mut a);
-                    a
-                }
+                // A uniform sample lies in the box already.
+                None => space.sample(&mut rng),
                 Some((policy, deterministic)) => policy.act(&obs, &mut rng, *deterministic)?,
             };
             let s = env.step(&a)?;
@@ -202,11 +199,7 @@ impl CollectOutput {
     /// (with non-negative best returns): their demonstrations show another behaviour than the
     /// best expert's, and the pooled demonstrations mix them.
     pub fn weak_experts(&self, fraction: f64) -> Vec<usize> {
-        let best = self
-            .experts
-            .iter()
-            .map(|e| e.return_mean)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let best = self.best_return();
         if best <= 0.0 {
             return Vec::new();
         }
@@ -221,20 +214,24 @@ impl CollectOutput {
         if weak.is_empty() {
             return None;
         }
-        let best = self
-            .experts
-            .iter()
-            .map(|e| e.return_mean)
-            .fold(f64::NEG_INFINITY, f64::max);
         let list: Vec<String> = weak
             .iter()
             .map(|&i| format!("expert {i} ({:.1})", self.experts[i].return_mean))
             .collect();
         Some(format!(
-            "warning: {} demonstrate(s) below {:.0} % of the best expert's return {best:.1}: the pooled demonstrations mix behaviours (train the experts longer, or use other seeds)",
+            "warning: {} demonstrate(s) below {:.0} % of the best expert's return {:.1}: the pooled demonstrations mix behaviours (train the experts longer, or use other seeds)",
             list.join(", "),
-            WEAK_EXPERT_FRACTION * 100.0
+            WEAK_EXPERT_FRACTION * 100.0,
+            self.best_return()
         ))
+    }
+
+    /// The best expert's mean demonstration return.
+    fn best_return(&self) -> f64 {
+        self.experts
+            .iter()
+            .map(|e| e.return_mean)
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 }
 

@@ -70,7 +70,7 @@ pub struct Plan {
 /// on Gymnasium's own cheetah (5029 vs 1783 at 1M steps, docs/benchmarks.md), but on the
 /// enlarged cheetahs the experiments train (a robot of B and the largest extrapolation target)
 /// the defaults gave 6875 / 9012 and 7771 / 7757 (seeds 1 / 2) against the tuned preset's 8837
-/// and 7284 (seed 1), at 1/7.8 of the cost (57 s against 455 s per 1M steps;
+/// and 7284 (seed 1), at about 1/7.7 of the cost (59 s against 453 s per 1M steps, means;
 /// bench/half_cheetah_presets.sh, docs/benchmarks.md).
 pub fn preset(family: Family) -> &'static str {
     match family {
