@@ -6,9 +6,10 @@
 # same robots, same seeds, so the same policies), which must have run first.
 #
 #   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
-#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets ours2_logit
+#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets ours2_logit ours2_mean
 # Arms that change only the imitation stage (logit: paper's data and representations;
-# ours2_logit: ours2's) reuse that arm's data and representations too (copied in).
+# ours2_logit: ours2's) reuse that arm's data and representations too (copied in); arms that
+# change only the representation (ours2_mean) reuse that arm's data (copied in).
 # IRGAIL_JOBS=N runs N jobs of an arm at once (--jobs N; results are the same).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -24,6 +25,7 @@ for arm in "$@"; do
     out=runs/ab/${family}_$arm
     variants=(--variants irgail)
     same=
+    same_data=
     case $arm in
     paper) sets=() variants=(--variants gail,tpil,irgail) ;;
     space) sets=(--set repr.c_scaling=space) ;;
@@ -35,6 +37,7 @@ for arm in "$@"; do
     ours2_logit) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set disc.reward=logit) same=ours2 ;;
     ours) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     ours_all) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) variants=() ;;
+    ours2_mean) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set repr.mine_input=mean) same_data=ours2 ;;
     ours2) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     targets) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true) ;;
     ours_mm) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random --set repr.mine_input=mean --set imitate.latent=mean) ;;
@@ -50,6 +53,9 @@ for arm in "$@"; do
         for d in data repr; do
             [ -d "$out/$d" ] || cp -r "runs/ab/${family}_$same/$d" "$out/$d"
         done
+    fi
+    if [ -n "$same_data" ] && [ ! -d "$out/data" ]; then
+        cp -r "runs/ab/${family}_$same_data/data" "$out/data"
     fi
     echo "$(date -u +%FT%TZ) start $out" >&2
     "$bin" experiment --robot "$robot" --obs angle --budget small --protocol paper \
