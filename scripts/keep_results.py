@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Copies an experiment's compact results into the repository (no policies, no datasets):
 experiment.json, reference.json, results.json, table.md, each representation's
-invariance.json (as invariance/<name>_seed_<s>.json) and each run's result.json and a
+invariance.json (as invariance/<name>_seed_<s>.json), each expert's tries.json (as
+tries/<experts|references>_<name>.json, where experts took several seeds) and each run's result.json and a
 downsampled progress.csv (every K-th row and the last; as curves/<mode>_<t>/<variant>/seed_<s>.csv).
 
     scripts/keep_results.py runs/ab/idp_ours docs/results/ab/idp_ours [--every 4]
@@ -23,6 +24,10 @@ def main():
     for f in ["experiment.json", "reference.json", "results.json", "table.md"]:
         if (a.src / f).exists():
             shutil.copy(a.src / f, a.dest / f)
+    for tries in sorted(a.src.glob("experts/*/tries.json")) + sorted(a.src.glob("references/*/tries.json")):
+        out = a.dest / "tries" / f"{tries.parent.parent.name}_{tries.parent.name}.json"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(tries, out)
     for inv in sorted(a.src.glob("repr/*/seed_*/invariance.json")):
         name, seed = inv.parent.parent.name, inv.parent.name
         out = a.dest / "invariance" / f"{name}_{seed}.json"

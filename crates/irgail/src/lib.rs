@@ -3,6 +3,7 @@
 //! policy loader the Python package (`crates/irgail-py`) uses.
 pub mod bench_env;
 pub mod bench_repr;
+pub mod best_of;
 pub mod collect;
 pub mod csv_log;
 pub mod demo;

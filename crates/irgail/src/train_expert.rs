@@ -17,7 +17,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Options of `irgail train-expert`.
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 pub struct TrainExpertArgs {
     #[command(flatten)]
     pub robot: RobotArgs,

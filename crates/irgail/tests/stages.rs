@@ -131,3 +131,88 @@ fn expert_collect_representation_and_imitation_return_what_they_wrote() {
     assert_eq!(written["return_mean"].as_f64(), Some(run.return_mean));
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn an_expert_of_several_tries_is_the_best_of_them_and_is_not_retrained() {
+    use irgail::best_of;
+    let root = std::env::temp_dir().join(format!("irgail-best-of-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let args = TrainExpertArgs {
+        robot: robot("pole_length=1.5"),
+        steps: 8192,
+        seed: 7,
+        out: root.join("expert"),
+        preset: "default".into(),
+        ppo_config: None,
+        sets: vec![],
+        checkpoint_every: 10,
+        quiet: true,
+    };
+    let t = best_of::train(&args, 3, 3, None)
+        .unwrap()
+        .expect("three tries");
+    let seeds: Vec<u64> = t.tries.iter().map(|x| x.seed).collect();
+    assert_eq!(seeds, vec![7, 1007, 2007]);
+    assert_eq!(t.episodes, 3);
+    // Each try's return, evaluated again from its own directory, is what was recorded, and
+    // the chosen one is the largest.
+    let again: Vec<f64> = (0..3)
+        .map(|k| {
+            best_of::selection_return(&args.out.join(format!("try_{k}")), ObsMode::Angle, 3)
+                .unwrap()
+        })
+        .collect();
+    let recorded: Vec<f64> = t.tries.iter().map(|x| x.selection_return).collect();
+    assert_eq!(again, recorded);
+    let best = recorded.iter().cloned().fold(f64::MIN, f64::max);
+    assert_eq!(recorded[t.chosen], best);
+    assert!(
+        recorded.iter().any(|r| *r != best),
+        "three seeds after 8192 steps should differ: {recorded:?}"
+    );
+    // The expert directory holds the chosen try's policy and provenance, and tries.json.
+    let chosen = args.out.join(format!("try_{}", t.chosen));
+    for f in [
+        "policy.safetensors",
+        "policy.json",
+        "run.json",
+        "progress.csv",
+    ] {
+        assert_eq!(
+            std::fs::read(args.out.join(f)).unwrap(),
+            std::fs::read(chosen.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let e = irgail::expert::load_dir(&args.out).unwrap();
+    assert_eq!(e.run.seed, seeds[t.chosen]);
+    let on_disk: best_of::Tries =
+        serde_json::from_str(&std::fs::read_to_string(args.out.join("tries.json")).unwrap())
+            .unwrap();
+    assert_eq!(on_disk, t);
+    // Run again: every try is finished, nothing is retrained, the same one is chosen.
+    let stamp = |k: usize| {
+        std::fs::metadata(args.out.join(format!("try_{k}/checkpoint.safetensors")))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
+    let before: Vec<_> = (0..3).map(stamp).collect();
+    let t2 = best_of::train(&args, 3, 3, None).unwrap().unwrap();
+    assert_eq!(t2, t);
+    assert_eq!((0..3).map(stamp).collect::<Vec<_>>(), before);
+    // One try is the plain expert in the directory itself.
+    let one = TrainExpertArgs {
+        out: root.join("single"),
+        ..args.clone()
+    };
+    assert!(best_of::train(&one, 1, 3, None).unwrap().is_none());
+    assert_eq!(
+        std::fs::read(one.out.join("policy.safetensors")).unwrap(),
+        std::fs::read(args.out.join("try_0/policy.safetensors")).unwrap(),
+        "try 0 is the single-seed expert"
+    );
+    assert!(!one.out.join("tries.json").exists());
+    assert!(best_of::train(&args, 0, 3, None).is_err());
+    let _ = std::fs::remove_dir_all(&root);
+}

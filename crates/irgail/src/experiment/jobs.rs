@@ -143,6 +143,7 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
     };
     let experiment_json = out.join("experiment.json");
     let mut expert_ids = Vec::new();
+    let expert_cost = p.expert_steps * s.settings.expert.tries as u64;
     for i in 0..s.experts.len() {
         let dir = expert_dir(out, i);
         let id = format!("expert_{i}");
@@ -154,7 +155,7 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
             vec![experiment_json.clone()],
             vec![dir.clone()],
             vec![],
-            p.expert_steps,
+            expert_cost,
             dir.join("policy.json"),
         );
     }
@@ -173,7 +174,7 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
                 vec![experiment_json.clone()],
                 vec![dir.clone()],
                 vec![],
-                p.expert_steps,
+                expert_cost,
                 dir.join("policy.json"),
             );
             k += 1;

@@ -30,7 +30,7 @@ pub mod settings;
 
 use crate::collect;
 use crate::imitate::{self, ImitateArgs, Method};
-use crate::train_expert::{self, TrainExpertArgs};
+use crate::train_expert::TrainExpertArgs;
 
 use crate::RobotArgs;
 use anyhow::{bail, Context, Result};
@@ -519,7 +519,8 @@ fn repr_sets(s: &Setup, name: &str) -> Vec<String> {
     sets
 }
 
-/// Trains (or resumes) a PPO expert with the true reward on `config`, at the experts' budget.
+/// Trains (or resumes) a PPO expert with the true reward on `config`, at the experts' budget:
+/// the best of `expert.tries` seeds (`crate::best_of`).
 fn expert(
     s: &Setup,
     config: &RobotConfig,
@@ -539,7 +540,12 @@ fn expert(
         checkpoint_every: 10,
         quiet,
     };
-    train_expert::train(&a, Some(overall))?;
+    crate::best_of::train(
+        &a,
+        s.settings.expert.tries,
+        s.plan.eval_episodes,
+        Some(overall),
+    )?;
     Ok(())
 }
 

@@ -3,7 +3,8 @@
 //! settings, PPO overrides; and the targets named with `--targets`.
 //!
 //! `--set` takes `data.FIELD=V` ([`DataSettings`]), `repr.FIELD=V` (`irgail train-repr --set`),
-//! `disc.FIELD=V` (`irgail imitate --disc`), `imitate.FIELD=V` ([`ImitateSettings`]), and
+//! `disc.FIELD=V` (`irgail imitate --disc`), `imitate.FIELD=V` ([`ImitateSettings`]),
+//! `expert.FIELD=V` ([`ExpertSettings`]), and
 //! `FIELD=V` or `ppo.FIELD=V` (PPO, experts and learners alike). They apply after the
 //! protocol's own, so they override it.
 use crate::imitate::LatentInput;
@@ -122,6 +123,24 @@ impl Default for ImitateSettings {
     }
 }
 
+/// The `expert.*` settings (experts and per-target reference experts alike).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpertSettings {
+    /// PPO seeds per expert; the one with the best deterministic return on its own robot is
+    /// kept (`crate::best_of`). 1: one seed, as the paper.
+    pub tries: usize,
+}
+
+impl Default for ExpertSettings {
+    fn default() -> Self {
+        Self { tries: 1 }
+    }
+}
+
+/// The most tries an expert may take (each is a full expert's training).
+pub const MAX_EXPERT_TRIES: usize = 8;
+
 /// The settings of one experiment, split by what they configure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -138,13 +157,16 @@ pub struct Settings {
     /// The imitation runs' own settings (missing in experiments from before them: defaults).
     #[serde(default)]
     pub imitate: ImitateSettings,
+    /// How experts are trained (missing in experiments from before it: one try).
+    #[serde(default)]
+    pub expert: ExpertSettings,
 }
 
 impl Settings {
     /// The protocol's settings, then `sets` (each `[data.|repr.|disc.|ppo.]FIELD=VALUE`).
     pub fn new(protocol: Protocol, sets: &[String]) -> Result<Self> {
         let (mut data, mut repr, mut disc, mut ppo) = (vec![], vec![], vec![], vec![]);
-        let mut imitate = vec![];
+        let (mut imitate, mut expert) = (vec![], vec![]);
         for s in protocol.sets().iter().chain(sets) {
             let (key, value) = s.split_once('=').with_context(|| {
                 format!("--set {s}: expected [data.|repr.|disc.|ppo.]field=value")
@@ -156,8 +178,9 @@ impl Settings {
                 Some(("disc", f)) => disc.push(line(f)),
                 Some(("ppo", f)) => ppo.push(line(f)),
                 Some(("imitate", f)) => imitate.push(line(f)),
+                Some(("expert", f)) => expert.push(line(f)),
                 Some((prefix, _)) => bail!(
-                    "--set {s}: unknown prefix '{prefix}'; use data., repr., disc., imitate. or ppo. (or none for PPO)"
+                    "--set {s}: unknown prefix '{prefix}'; use data., repr., disc., imitate., expert. or ppo. (or none for PPO)"
                 ),
                 None => ppo.push(s.clone()),
             }
@@ -169,6 +192,18 @@ impl Settings {
             "--set imitate.",
             "imitation",
         )?;
+        let expert = crate::overrides::apply(
+            &ExpertSettings::default(),
+            &expert,
+            "--set expert.",
+            "expert",
+        )?;
+        if !(1..=MAX_EXPERT_TRIES).contains(&expert.tries) {
+            bail!(
+                "--set expert.tries={}: must be 1 to {MAX_EXPERT_TRIES} (PPO seeds per expert)",
+                expert.tries
+            );
+        }
         // Check the representation and discriminator lines now, not an hour into the run.
         crate::train_repr::config(&repr).context("--set repr.")?;
         crate::imitate::disc_config(&disc).context("--set disc.")?;
@@ -180,6 +215,7 @@ impl Settings {
             disc,
             ppo,
             imitate,
+            expert,
         })
     }
 }
@@ -280,6 +316,26 @@ mod tests {
         }
         let err = Settings::new(Protocol::Ours, &["x.y=1".into()]).unwrap_err();
         assert!(err.to_string().contains("unknown prefix 'x'"), "{err}");
+    }
+
+    #[test]
+    fn expert_tries_default_to_one_and_are_bounded() {
+        assert_eq!(Settings::new(Protocol::Ours, &[]).unwrap().expert.tries, 1);
+        let s = Settings::new(Protocol::Ours, &["expert.tries=3".into()]).unwrap();
+        assert_eq!(s.expert.tries, 3);
+        for bad in ["expert.tries=0", "expert.tries=9", "expert.seeds=2"] {
+            let err = Settings::new(Protocol::Ours, &[bad.into()]).unwrap_err();
+            let text = format!("{err:#}");
+            assert!(
+                text.contains(bad.split('=').next().unwrap().trim_start_matches("expert.")),
+                "{bad}: {text}"
+            );
+        }
+        // An experiment.json from before the setting reads as one try.
+        let mut v = serde_json::to_value(Settings::new(Protocol::Ours, &[]).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("expert");
+        let old: Settings = serde_json::from_value(v).unwrap();
+        assert_eq!(old.expert.tries, 1);
     }
 
     #[test]
