@@ -385,3 +385,68 @@ fn table_reads_a_results_folder_glob() {
     assert!(row.contains("| 1.00±0.00 (1.00±0.00)"), "{row}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn plan_overrides_and_expert_tries_reach_the_plan() {
+    let dir = std::env::temp_dir().join(format!("irgail-cli-plan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let o = irgail(&[
+        "experiment",
+        "--robot",
+        "inverted_pendulum",
+        "--budget",
+        "smoke",
+        "--seeds",
+        "1",
+        "--set",
+        "plan.imitation_steps=12345",
+        "--set",
+        "expert.tries=2",
+        "--out",
+        d,
+        "--plan",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
+    let jobs = plan["jobs"].as_array().unwrap();
+    let cost = |stage: &str| -> Vec<u64> {
+        jobs.iter()
+            .filter(|j| j["stage"] == stage)
+            .map(|j| j["cost_steps"].as_u64().unwrap())
+            .collect()
+    };
+    let imitation = cost("imitate");
+    assert!(!imitation.is_empty(), "no imitation jobs in {plan}");
+    assert!(imitation.iter().all(|&c| c == 12_345), "{imitation:?}");
+    // The smoke budget's pendulum experts train 80k steps; two tries each.
+    let experts = cost("experts");
+    assert!(!experts.is_empty());
+    assert!(experts.iter().all(|&c| c == 2 * 80_000), "{experts:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+    for (bad, needle) in [
+        (
+            "plan.imitation_steps=0",
+            "plan.imitation_steps=0: the plan needs at least 1",
+        ),
+        ("plan.no_such=3", "unknown field 'no_such'"),
+    ] {
+        fails_with(
+            &[
+                "experiment",
+                "--robot",
+                "inverted_pendulum",
+                "--budget",
+                "smoke",
+                "--set",
+                bad,
+                "--out",
+                d,
+                "--plan",
+            ],
+            needle,
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -265,12 +265,21 @@ impl Setup {
 
 fn setup(args: &ExperimentArgs) -> Result<Setup> {
     let probe = RobotEnv::new(&RobotConfig::default_for(args.robot), args.obs)?;
-    let plan = budget::plan(args.robot, args.budget, probe.obs_dim(), probe.act_dim());
+    let mut plan = budget::plan(args.robot, args.budget, probe.obs_dim(), probe.act_dim());
     let ball = Ball::default_for(args.robot);
     if args.seeds == 0 {
         bail!("--seeds 0: at least one seed is needed");
     }
     let settings = Settings::new(args.protocol, &args.sets)?;
+    if !settings.plan.is_empty() {
+        plan = crate::overrides::apply(&plan, &settings.plan, "--set plan.", "plan")?;
+        let numbers = serde_json::to_value(&plan)?;
+        for (field, v) in numbers.as_object().expect("a struct") {
+            if v.as_u64() == Some(0) {
+                bail!("--set plan.{field}=0: the plan needs at least 1");
+            }
+        }
+    }
     let (interpolation, extrapolation) = match &args.targets {
         Some(spec) => settings::parse_targets(args.robot, &ball, spec)?,
         None => (

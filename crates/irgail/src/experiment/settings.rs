@@ -4,7 +4,8 @@
 //!
 //! `--set` takes `data.FIELD=V` ([`DataSettings`]), `repr.FIELD=V` (`irgail train-repr --set`),
 //! `disc.FIELD=V` (`irgail imitate --disc`), `imitate.FIELD=V` ([`ImitateSettings`]),
-//! `expert.FIELD=V` ([`ExpertSettings`]), and
+//! `expert.FIELD=V` ([`ExpertSettings`]), `plan.FIELD=V` (the budget's numbers, `budget::Plan`),
+//! and
 //! `FIELD=V` or `ppo.FIELD=V` (PPO, experts and learners alike). They apply after the
 //! protocol's own, so they override it.
 use crate::imitate::LatentInput;
@@ -160,13 +161,17 @@ pub struct Settings {
     /// How experts are trained (missing in experiments from before it: one try).
     #[serde(default)]
     pub expert: ExpertSettings,
+    /// `plan.FIELD=V` lines: the budget's numbers overridden (`budget::Plan`'s fields; checked
+    /// against the plan by `experiment::setup`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plan: Vec<String>,
 }
 
 impl Settings {
     /// The protocol's settings, then `sets` (each `[data.|repr.|disc.|ppo.]FIELD=VALUE`).
     pub fn new(protocol: Protocol, sets: &[String]) -> Result<Self> {
         let (mut data, mut repr, mut disc, mut ppo) = (vec![], vec![], vec![], vec![]);
-        let (mut imitate, mut expert) = (vec![], vec![]);
+        let (mut imitate, mut expert, mut plan) = (vec![], vec![], vec![]);
         for s in protocol.sets().iter().chain(sets) {
             let (key, value) = s.split_once('=').with_context(|| {
                 format!("--set {s}: expected [data.|repr.|disc.|ppo.]field=value")
@@ -179,8 +184,9 @@ impl Settings {
                 Some(("ppo", f)) => ppo.push(line(f)),
                 Some(("imitate", f)) => imitate.push(line(f)),
                 Some(("expert", f)) => expert.push(line(f)),
+                Some(("plan", f)) => plan.push(line(f)),
                 Some((prefix, _)) => bail!(
-                    "--set {s}: unknown prefix '{prefix}'; use data., repr., disc., imitate., expert. or ppo. (or none for PPO)"
+                    "--set {s}: unknown prefix '{prefix}'; use data., repr., disc., imitate., expert., plan. or ppo. (or none for PPO)"
                 ),
                 None => ppo.push(s.clone()),
             }
@@ -216,6 +222,7 @@ impl Settings {
             ppo,
             imitate,
             expert,
+            plan,
         })
     }
 }
@@ -291,6 +298,9 @@ mod tests {
         )
         .unwrap();
         assert_eq!(s.imitate.latent, LatentInput::Mean);
+        assert!(s.plan.is_empty(), "the budget's numbers unless asked for");
+        let n = Settings::new(Protocol::Ours, &["plan.imitation_steps=450000".into()]).unwrap();
+        assert_eq!(n.plan, vec!["imitation_steps=450000"]);
         assert_eq!(s.data.random_region, RandomRegion::BallAndSpace);
         assert!(!s.data.target_rollouts, "off unless asked for");
         let t = Settings::new(Protocol::Ours, &["data.target_rollouts=true".into()]).unwrap();
