@@ -219,7 +219,7 @@ impl CollectOutput {
             .map(|&i| format!("expert {i} ({:.1})", self.experts[i].return_mean))
             .collect();
         Some(format!(
-            "warning: {} demonstrate(s) below {:.0} % of the best expert's return {:.1}: the pooled demonstrations mix behaviours (train the experts longer, or use other seeds)",
+            "warning: {} demonstrate(s) below {:.0} % of the best expert's return {:.1}: the pooled demonstrations mix behaviours (train the experts longer, or keep the best of several PPO seeds: `irgail experiment --set expert.tries=3`)",
             list.join(", "),
             WEAK_EXPERT_FRACTION * 100.0,
             self.best_return()
