@@ -23,6 +23,6 @@ for column in "${columns[@]}"; do
     # shellcheck disable=SC2086 # $extra is a list of --set options
     "$bin" experiment --robot "$robot" --obs "$obs" --budget "$budget" --seeds 3 \
         --jobs "${IRGAIL_JOBS:-2}" --quiet --out "$out" $extra \
-        >>"runs/logs/table_${robot}_${obs}.log" 2>&1 || rc=$?
+        >>"runs/logs/table_${out#runs/table/}.log" 2>&1 || rc=$?
     echo "$(date -u +%FT%TZ) end $out rc=$rc" | tee -a runs/table/columns.times >&2
 done

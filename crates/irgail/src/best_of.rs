@@ -8,7 +8,6 @@
 //! researcher does by hand; it changes the experts, not the method.
 use crate::train_expert::{self, TrainExpertArgs};
 use anyhow::{bail, Context, Result};
-use irgail_robots::RobotEnv;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -50,14 +49,10 @@ const COPIED: [&str; 4] = [
     "learning_curve.png",
 ];
 
-/// Mean deterministic return of the finished policy in `dir` on its own robot.
+/// Mean deterministic return of the finished policy in `dir` on its own robot, over the
+/// selection episodes.
 pub fn selection_return(dir: &Path, obs: irgail_robots::ObsMode, episodes: usize) -> Result<f64> {
-    let e = crate::expert::load_dir(dir).with_context(|| format!("expert {}", dir.display()))?;
-    let mut env = RobotEnv::new(&e.run.robot, obs)?;
-    let norm = e.state.cfg.norm_obs.then_some(&e.state.obs_norm);
-    let ev =
-        irgail_learn::ppo::evaluate(&e.policy, norm, &mut env, episodes, SELECTION_SEED, true)?;
-    Ok(ev.return_mean_std().0)
+    crate::expert::own_robot_return(dir, obs, episodes, SELECTION_SEED)
 }
 
 /// Trains `tries` seeds of `args` (each resumable) and leaves the best in `args.out`.

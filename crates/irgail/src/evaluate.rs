@@ -48,15 +48,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     let mode: ObsMode = args.obs.unwrap_or(expert.run.obs);
     let mut env = RobotEnv::new(&config, mode)?;
     crate::expert::check_fits(&expert, family, env.obs_dim(), env.act_dim())?;
-    let norm = expert.state.cfg.norm_obs.then_some(&expert.state.obs_norm);
-    let res = irgail_learn::ppo::evaluate(
-        &expert.policy,
-        norm,
-        &mut env,
-        args.episodes,
-        args.seed,
-        args.deterministic,
-    )?;
+    let res = expert.evaluate(&mut env, args.episodes, args.seed, args.deterministic)?;
     let ((rm, rs), (lm, ls)) = (res.return_mean_std(), res.length_mean_std());
     println!(
         "{family} {config} ({mode}, {} policy, {} episodes): return {rm:.2} ± {rs:.2}, length {lm:.1} ± {ls:.1}",

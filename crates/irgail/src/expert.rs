@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use candle_core::Device;
 use irgail_learn::policy::ActorCritic;
 use irgail_learn::ppo::PpoState;
-use irgail_robots::{Family, ObsMode, RobotConfig};
+use irgail_robots::{Family, ObsMode, RobotConfig, RobotEnv};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -51,6 +51,36 @@ impl Expert {
         let norm = self.state.cfg.norm_obs.then_some(&self.state.obs_norm);
         irgail_learn::ppo::FrozenPolicy::new(&self.policy, norm, space)
     }
+
+    /// `episodes` episodes on `env` from reset seeds `seed`, `seed + 1`, … (the mean action when
+    /// `deterministic`), with the observation statistics it was trained with.
+    pub fn evaluate(
+        &self,
+        env: &mut RobotEnv,
+        episodes: usize,
+        seed: u64,
+        deterministic: bool,
+    ) -> Result<irgail_learn::ppo::EvalResult> {
+        let norm = self.state.cfg.norm_obs.then_some(&self.state.obs_norm);
+        Ok(irgail_learn::ppo::evaluate(
+            &self.policy,
+            norm,
+            env,
+            episodes,
+            seed,
+            deterministic,
+        )?)
+    }
+}
+
+/// The mean deterministic return of the policy in `dir` on the robot it was trained on,
+/// observed in `obs`, over `episodes` episodes from reset seed `seed` on.
+pub fn own_robot_return(dir: &Path, obs: ObsMode, episodes: usize, seed: u64) -> Result<f64> {
+    let e = load_dir(dir).with_context(|| format!("expert {}", dir.display()))?;
+    let mut env = RobotEnv::new(&e.run.robot, obs)?;
+    Ok(e.evaluate(&mut env, episodes, seed, true)?
+        .return_mean_std()
+        .0)
 }
 
 /// Loads checkpoint `stem` from `dir` (`policy` for a finished run, `checkpoint` for the latest).

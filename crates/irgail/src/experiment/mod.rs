@@ -561,19 +561,8 @@ fn expert(
 /// The deterministic return of the reference expert in `dir` on its robot, evaluated like the
 /// learners (`eval_episodes` episodes, the same reset seeds as a seed-1 run).
 fn reference_return(s: &Setup, dir: &Path) -> Result<f64> {
-    let e = crate::expert::load_dir(dir)
-        .with_context(|| format!("reference expert {}", dir.display()))?;
-    let mut env = RobotEnv::new(&e.run.robot, s.obs)?;
-    let norm = e.state.cfg.norm_obs.then_some(&e.state.obs_norm);
-    let ev = irgail_learn::ppo::evaluate(
-        &e.policy,
-        norm,
-        &mut env,
-        s.plan.eval_episodes,
-        1_000_000 + 1000,
-        true,
-    )?;
-    Ok(ev.return_mean_std().0)
+    crate::expert::own_robot_return(dir, s.obs, s.plan.eval_episodes, 1_000_000 + 1000)
+        .with_context(|| format!("reference expert {}", dir.display()))
 }
 
 fn reference(out: &Path, s: &Setup) -> Result<Reference> {
