@@ -424,6 +424,29 @@ fn plan_overrides_and_expert_tries_reach_the_plan() {
     let experts = cost("experts");
     assert!(!experts.is_empty());
     assert!(experts.iter().all(|&c| c == 2 * 80_000), "{experts:?}");
+    // The same folder with other settings is refused, naming what differs (here what the
+    // default protocol collects).
+    fails_with(
+        &[
+            "experiment",
+            "--robot",
+            "inverted_pendulum",
+            "--budget",
+            "smoke",
+            "--seeds",
+            "1",
+            "--set",
+            "plan.imitation_steps=12345",
+            "--set",
+            "expert.tries=2",
+            "--set",
+            "data.target_rollouts=false",
+            "--out",
+            d,
+            "--plan",
+        ],
+        "differs in: sets, settings.data);",
+    );
     let _ = std::fs::remove_dir_all(&dir);
     for (bad, needle) in [
         (

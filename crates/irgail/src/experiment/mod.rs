@@ -351,20 +351,54 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
             .with_context(|| format!("{} is not an experiment setup", setup_path.display()))?;
         if saved != s {
             bail!(
-                "{} holds a different experiment ({} {} budget {} with {} seeds, protocol {}, --set {:?}); use another --out or the same options",
+                "{} holds a different experiment ({} {} budget {} with {} seeds, protocol {}, --set {:?}; differs in: {}); use another --out or the same options",
                 out.display(),
                 saved.family,
                 saved.obs,
                 saved.budget,
                 saved.seeds,
                 saved.settings.protocol,
-                saved.sets
+                saved.sets,
+                differing_fields(&saved, &s).join(", ")
             );
         }
     } else {
         write_json(&setup_path, &s)?;
     }
     Ok((out, s))
+}
+
+/// The fields (dotted paths, two levels deep) where two setups differ, e.g.
+/// `settings.data` when a protocol's default changed since the folder was made.
+fn differing_fields(a: &Setup, b: &Setup) -> Vec<String> {
+    let (a, b) = (serde_json::to_value(a), serde_json::to_value(b));
+    let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) = (a, b) else {
+        return vec!["?".into()];
+    };
+    let mut out = Vec::new();
+    for (k, va) in &a {
+        let vb = b.get(k);
+        if vb == Some(va) {
+            continue;
+        }
+        match (va, vb) {
+            (serde_json::Value::Object(ia), Some(serde_json::Value::Object(ib))) => {
+                for (k2, v2) in ia {
+                    if ib.get(k2) != Some(v2) {
+                        out.push(format!("{k}.{k2}"));
+                    }
+                }
+                out.extend(
+                    ib.keys()
+                        .filter(|k2| !ia.contains_key(*k2))
+                        .map(|k2| format!("{k}.{k2}")),
+                );
+            }
+            _ => out.push(k.clone()),
+        }
+    }
+    out.extend(b.keys().filter(|k| !a.contains_key(*k)).cloned());
+    out
 }
 
 /// The setup of an existing experiment folder (for `--job`, `--status`).

@@ -21,10 +21,11 @@ pub enum Protocol {
     /// The paper's: random robots in B only, c z-scored with B's statistics, MINE on every row
     /// (random and expert rollouts) measuring posterior samples, reward −log(1 − D).
     Paper,
-    /// Ours: the paper's, with random robots also drawn from the whole configuration space
-    /// and MINE on random-policy rows only (docs/results.md, "Extrapolation: the A/B of issue
-    /// 12": on IDP each of the three c-side switches helped alone, all three together less;
-    /// this pair was chosen before the `space` arm had finished, and measured as `ours2`).
+    /// Ours: the paper's, with random robots also drawn from the whole configuration space,
+    /// random-policy rollouts of the target robots too, and MINE on random-policy rows only
+    /// (docs/results.md, "Extrapolation: the A/B of issue 12", arm `targets`: the only arm
+    /// above GAIL and TPIL in all four pooled cells of IDP and Hopper; without the targets'
+    /// rollouts it is arm `ours2`, this protocol before 2026-12-15).
     Ours,
 }
 
@@ -42,6 +43,7 @@ impl Protocol {
     pub fn sets(self) -> Vec<String> {
         let paper = [
             "data.random_region=ball",
+            "data.target_rollouts=false",
             "repr.c_scaling=batch",
             "repr.mine_rows=all",
             "repr.mine_input=sample",
@@ -49,6 +51,7 @@ impl Protocol {
         ];
         let ours = [
             "data.random_region=ball_and_space",
+            "data.target_rollouts=true",
             "repr.c_scaling=batch",
             "repr.mine_rows=random",
             "repr.mine_input=sample",
@@ -305,6 +308,15 @@ mod tests {
         assert!(!s.data.target_rollouts, "off unless asked for");
         let t = Settings::new(Protocol::Ours, &["data.target_rollouts=true".into()]).unwrap();
         assert!(t.data.target_rollouts);
+        let ours = Settings::new(Protocol::Ours, &[]).unwrap();
+        assert!(
+            ours.data.target_rollouts,
+            "ours collects the targets' rollouts"
+        );
+        assert_eq!(ours.data.random_region, RandomRegion::BallAndSpace);
+        assert!(ours.repr.contains(&"mine_rows=random".to_string()));
+        let ours2 = Settings::new(Protocol::Ours, &["data.target_rollouts=false".into()]).unwrap();
+        assert!(!ours2.data.target_rollouts, "the user's --set wins");
         assert_eq!(s.data.space_robot_count(), 16);
         assert_eq!(s.repr.last().unwrap(), "steps=100");
         assert!(s.repr.contains(&"mine_rows=all".to_string()));
@@ -312,6 +324,10 @@ mod tests {
         assert_eq!(s.ppo, vec!["env_threads=1", "num_envs=2"]);
         let paper = Settings::new(Protocol::Paper, &[]).unwrap();
         assert_eq!(paper.data.space_robot_count(), 0);
+        assert!(
+            !paper.data.target_rollouts,
+            "the paper collects no target rollouts"
+        );
         for bad in [
             "repr.no_such=1",
             "disc.reward=nope",
