@@ -391,7 +391,7 @@ fn plan_overrides_and_expert_tries_reach_the_plan() {
     let dir = std::env::temp_dir().join(format!("irgail-cli-plan-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let d = dir.to_str().unwrap();
-    let o = irgail(&[
+    let args = [
         "experiment",
         "--robot",
         "inverted_pendulum",
@@ -406,7 +406,8 @@ fn plan_overrides_and_expert_tries_reach_the_plan() {
         "--out",
         d,
         "--plan",
-    ]);
+    ];
+    let o = irgail(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
@@ -426,27 +427,8 @@ fn plan_overrides_and_expert_tries_reach_the_plan() {
     assert!(experts.iter().all(|&c| c == 2 * 80_000), "{experts:?}");
     // The same folder with other settings is refused, naming what differs (here what the
     // default protocol collects).
-    fails_with(
-        &[
-            "experiment",
-            "--robot",
-            "inverted_pendulum",
-            "--budget",
-            "smoke",
-            "--seeds",
-            "1",
-            "--set",
-            "plan.imitation_steps=12345",
-            "--set",
-            "expert.tries=2",
-            "--set",
-            "data.target_rollouts=false",
-            "--out",
-            d,
-            "--plan",
-        ],
-        "differs in: sets, settings.data);",
-    );
+    let other = [&args[..], &["--set", "data.target_rollouts=false"]].concat();
+    fails_with(&other, "differs in: sets, settings.data);");
     let _ = std::fs::remove_dir_all(&dir);
     for (bad, needle) in [
         (
