@@ -6,10 +6,11 @@
 # same robots, same seeds, so the same policies), which must have run first.
 #
 #   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
-#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets ours2_logit ours2_mean targets_mean
+#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets ours2_logit ours2_mean targets_mean targets_dyn1
 # Arms that change only the imitation stage (logit: paper's data and representations;
 # ours2_logit: ours2's) reuse that arm's data and representations too (copied in); arms that
-# change only the representation (ours2_mean, targets_mean) reuse that arm's data (copied in).
+# change only the representation (ours2_mean, targets_mean, targets_dyn1) reuse that arm's data
+# (copied in).
 # IRGAIL_JOBS=N runs N jobs of an arm at once (--jobs N; results are the same).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -39,6 +40,7 @@ for arm in "$@"; do
     ours_all) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random) variants=() ;;
     ours2_mean) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set repr.mine_input=mean) same_data=ours2 ;;
     targets_mean) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true --set repr.mine_input=mean) same_data=targets ;;
+    targets_dyn1) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true --set repr.lambda_dyn=1) same_data=targets ;;
     ours2) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     targets) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true) ;;
     ours_mm) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random --set repr.mine_input=mean --set imitate.latent=mean) ;;
