@@ -3,6 +3,7 @@
 # or the imitation's? Repr seeds 1..3 x imitation seeds 1 (check), 11, 12.
 cd "$(dirname "${BASH_SOURCE[0]}")/../../../.."  # the repository root
 D=runs/experiment/default
+mkdir -p runs/cross
 C='head_length=1.1542093748906783,body_length=1.3679846362906103,tail_length=1.0884661704741618'
 for s in 1 11 12; do for r in 1 2 3; do
   out=runs/cross/r${r}_s${s}
