@@ -371,34 +371,30 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
 /// The fields (dotted paths, two levels deep) where two setups differ, e.g.
 /// `settings.data` when a protocol's default changed since the folder was made.
 fn differing_fields(a: &Setup, b: &Setup) -> Vec<String> {
-    let (a, b) = (serde_json::to_value(a), serde_json::to_value(b));
-    let (Ok(serde_json::Value::Object(a)), Ok(serde_json::Value::Object(b))) = (a, b) else {
-        return vec!["?".into()];
-    };
-    let mut out = Vec::new();
-    for (k, va) in &a {
-        let vb = b.get(k);
-        if vb == Some(va) {
-            continue;
-        }
-        match (va, vb) {
-            (serde_json::Value::Object(ia), Some(serde_json::Value::Object(ib))) => {
-                for (k2, v2) in ia {
-                    if ib.get(k2) != Some(v2) {
-                        out.push(format!("{k}.{k2}"));
-                    }
+    use serde_json::Value;
+    fn fields(s: &Setup) -> std::collections::BTreeMap<String, Value> {
+        let Ok(Value::Object(top)) = serde_json::to_value(s) else {
+            return Default::default();
+        };
+        let mut out = std::collections::BTreeMap::new();
+        for (k, v) in top {
+            match v {
+                Value::Object(inner) => {
+                    out.extend(inner.into_iter().map(|(k2, v2)| (format!("{k}.{k2}"), v2)))
                 }
-                out.extend(
-                    ib.keys()
-                        .filter(|k2| !ia.contains_key(*k2))
-                        .map(|k2| format!("{k}.{k2}")),
-                );
+                v => {
+                    out.insert(k, v);
+                }
             }
-            _ => out.push(k.clone()),
         }
+        out
     }
-    out.extend(b.keys().filter(|k| !a.contains_key(*k)).cloned());
-    out
+    let (a, b) = (fields(a), fields(b));
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    keys.into_iter()
+        .filter(|k| a.get(*k) != b.get(*k))
+        .cloned()
+        .collect()
 }
 
 /// The setup of an existing experiment folder (for `--job`, `--status`).
