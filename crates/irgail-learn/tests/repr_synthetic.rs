@@ -114,6 +114,16 @@ fn the_trained_state_representation_is_invariant() {
         "actions are still reconstructed: {}",
         on.rec_action
     );
+    // The per-dimension errors are the total split by dimension (one state of 2, one action).
+    assert_eq!(on.rec_state_per_dim.len(), 2);
+    assert_eq!(on.rec_action_per_dim.len(), 1);
+    let total: f64 = on.rec_state_per_dim.iter().sum();
+    assert!(
+        (total - on.rec_state).abs() <= 1e-5 * on.rec_state.max(1e-3),
+        "per-dimension state errors sum to {total}, total {}",
+        on.rec_state
+    );
+    assert!((on.rec_action_per_dim[0] - on.rec_action).abs() <= 1e-5 * on.rec_action.max(1e-3));
 }
 
 /// A family in which nothing but MINE keeps c out of the codes: a damped random walk driven

@@ -111,6 +111,12 @@ pub struct InvarianceReport {
     pub rec_state: f64,
     /// ½‖â − a‖² with mean encodings.
     pub rec_action: f64,
+    /// `rec_state` split by observation dimension: ½(ŝ_d − s_d)² averaged over the rows, in
+    /// standardised units (0 is exact; 0.5 is what predicting the mean would give). Sums to
+    /// `rec_state`; says which parts of the state the codes keep.
+    pub rec_state_per_dim: Vec<f64>,
+    /// `rec_action` split by action dimension, as `rec_state_per_dim`.
+    pub rec_action_per_dim: Vec<f64>,
     /// ½‖F(μ_s, μ_a) − μ_s'‖².
     pub dynamics: f64,
     /// Probe R² for c from sampled z_s (lower is more invariant).
@@ -147,6 +153,11 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     let sq = |x: &Tensor, y: &Tensor| -> Result<f64> {
         Ok(x.sub(y)?.sqr()?.sum(1)?.mean_all()?.to_scalar::<f32>()? as f64 * 0.5)
     };
+    let sq_per_dim = |x: &Tensor, y: &Tensor| -> Result<Vec<f64>> {
+        let v = x.sub(y)?.sqr()?.mean(0)?.to_vec1::<f32>()?;
+        Ok(v.into_iter().map(|e| e as f64 * 0.5).collect())
+    };
+    let (s_hat, a_hat) = (m.decode_state(&ms, &c)?, m.decode_action(&ma, &c)?);
     // The probe reads sampled representations z ~ Φ(·|x, c), the stochastic code the rest of
     // the system sees: a mean that moves with c by much less than the posterior's spread carries
     // (almost) no information about c, but a probe on means alone would still find it.
@@ -158,8 +169,10 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     let (od, ad, cd) = h.dims;
     Ok(InvarianceReport {
         holdout_transitions: rows.len(),
-        rec_state: sq(&m.decode_state(&ms, &c)?, &s)?,
-        rec_action: sq(&m.decode_action(&ma, &c)?, &a)?,
+        rec_state: sq(&s_hat, &s)?,
+        rec_action: sq(&a_hat, &a)?,
+        rec_state_per_dim: sq_per_dim(&s_hat, &s)?,
+        rec_action_per_dim: sq_per_dim(&a_hat, &a)?,
         dynamics: sq(&m.dynamics(&ms, &ma)?, &ms2)?,
         r2_c_from_z_state: probe_r2(&zs, m.cfg.z_state, &cv, cd, seed)?,
         r2_c_from_z_action: probe_r2(&za, m.cfg.z_action, &cv, cd, seed + 1)?,

@@ -206,7 +206,8 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
                 vec![dir.clone()],
                 vec!["collect".into()],
                 0,
-                dir.join("repr.json"),
+                // written last by `train_repr::train`, after repr.json
+                dir.join("invariance.json"),
             );
         }
     }
