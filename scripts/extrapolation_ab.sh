@@ -6,9 +6,9 @@
 # same robots, same seeds, so the same policies), which must have run first.
 #
 #   scripts/extrapolation_ab.sh FAMILY ARM [ARM ...]
-#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets ours2_logit ours2_mean targets_mean targets_dyn1
+#   FAMILY: idp | hop   ARM: paper space region minerows mean meanmean logit ours ours2 ours_all ours_mm targets ours2_logit ours2_mean targets_mean targets_dyn1 targets_latmean
 # Arms that change only the imitation stage (logit: paper's data and representations;
-# ours2_logit: ours2's) reuse that arm's data and representations too (copied in); arms that
+# ours2_logit: ours2's; targets_latmean: targets') reuse that arm's data and representations too (copied in); arms that
 # change only the representation (ours2_mean, targets_mean, targets_dyn1) reuse that arm's data
 # (copied in).
 # IRGAIL_JOBS=N runs N jobs of an arm at once (--jobs N; results are the same).
@@ -43,6 +43,7 @@ for arm in "$@"; do
     targets_dyn1) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true --set repr.lambda_dyn=1) same_data=targets ;;
     ours2) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random) ;;
     targets) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true) ;;
+    targets_latmean) sets=(--set data.random_region=ball_and_space --set repr.mine_rows=random --set data.target_rollouts=true --set imitate.latent=mean) same=targets ;;
     ours_mm) sets=(--set repr.c_scaling=space --set data.random_region=ball_and_space --set repr.mine_rows=random --set repr.mine_input=mean --set imitate.latent=mean) ;;
     *) echo "unknown arm $arm" >&2 && exit 2 ;;
     esac
