@@ -17,7 +17,8 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use serde::Serialize;
 
-/// R² of an MLP probe predicting `targets` (`[N, tdim]`) from `features` (`[N, fdim]`).
+/// R² of an MLP probe predicting `targets` (`[N, tdim]`) from `features` (`[N, fdim]`),
+/// averaged over the target dimensions that vary.
 pub fn probe_r2(
     features: &[f32],
     fdim: usize,
@@ -25,6 +26,26 @@ pub fn probe_r2(
     tdim: usize,
     seed: u64,
 ) -> Result<f64> {
+    let r2s: Vec<f64> = probe_r2_per_dim(features, fdim, targets, tdim, seed)?
+        .into_iter()
+        .flatten()
+        .collect();
+    Ok(if r2s.is_empty() {
+        0.0
+    } else {
+        r2s.iter().sum::<f64>() / r2s.len() as f64
+    })
+}
+
+/// The probe of [`probe_r2`], its R² for each target dimension (`None` where the dimension does
+/// not vary on the test half).
+pub fn probe_r2_per_dim(
+    features: &[f32],
+    fdim: usize,
+    targets: &[f32],
+    tdim: usize,
+    seed: u64,
+) -> Result<Vec<Option<f64>>> {
     let n = features.len() / fdim;
     let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
     let mut idx: Vec<usize> = (0..n).collect();
@@ -80,12 +101,13 @@ pub fn probe_r2(
     )?;
     let pred = net.forward(&xt)?.flatten_all()?.to_vec1::<f32>()?;
     let yt = rows(targets, tdim, test);
-    let mut r2s = Vec::new();
+    let mut r2s = Vec::with_capacity(tdim);
     for d in 0..tdim {
         let col: Vec<f64> = yt.iter().skip(d).step_by(tdim).map(|&v| v as f64).collect();
         let mean = col.iter().sum::<f64>() / col.len() as f64;
         let sst: f64 = col.iter().map(|v| (v - mean).powi(2)).sum();
         if sst < 1e-9 {
+            r2s.push(None);
             continue;
         }
         let sse: f64 = col
@@ -93,13 +115,9 @@ pub fn probe_r2(
             .zip(pred.iter().skip(d).step_by(tdim))
             .map(|(y, &p)| (y - p as f64).powi(2))
             .sum();
-        r2s.push(1.0 - sse / sst);
+        r2s.push(Some(1.0 - sse / sst));
     }
-    Ok(if r2s.is_empty() {
-        0.0
-    } else {
-        r2s.iter().sum::<f64>() / r2s.len() as f64
-    })
+    Ok(r2s)
 }
 
 /// Held-out measurements of a trained representation.
@@ -131,6 +149,11 @@ pub struct InvarianceReport {
     pub r2_c_from_state: f64,
     /// Probe R² for c from the raw action.
     pub r2_c_from_action: f64,
+    /// Probe R² for each state dimension from sampled z_s alone (no c): how much of the state
+    /// the codes a latent-space discriminator sees carry (`None`: constant dimension).
+    pub r2_state_from_z_state_per_dim: Vec<Option<f64>>,
+    /// The same probe from the mean encodings μ_s (what `imitate --latent mean` feeds it).
+    pub r2_state_from_mean_z_state_per_dim: Vec<Option<f64>>,
 }
 
 /// Measures the trainer's current representation on its held-out data.
@@ -180,5 +203,46 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
         r2_c_from_mean_z_action: probe_r2(&flat(&ma)?, m.cfg.z_action, &cv, cd, seed + 5)?,
         r2_c_from_state: probe_r2(&h.s, od, &cv, cd, seed + 2)?,
         r2_c_from_action: probe_r2(&h.a, ad, &cv, cd, seed + 3)?,
+        r2_state_from_z_state_per_dim: probe_r2_per_dim(&zs, m.cfg.z_state, &h.s, od, seed + 6)?,
+        r2_state_from_mean_z_state_per_dim: probe_r2_per_dim(
+            &flat(&ms)?,
+            m.cfg.z_state,
+            &h.s,
+            od,
+            seed + 7,
+        )?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    /// Targets worked out from the features: dimension 0 is 2·x₀ − x₁ (a probe reads it, R² ≈ 1),
+    /// dimension 1 is noise drawn independently of them (R² ≈ 0), dimension 2 is constant (no
+    /// R²). The averaged R² is the mean of the two that vary.
+    #[test]
+    fn the_per_dimension_probe_reads_what_the_features_determine() {
+        crate::single_threaded_numerics();
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
+        let n = 2000;
+        let (mut f, mut t) = (Vec::new(), Vec::new());
+        for _ in 0..n {
+            let (x0, x1): (f32, f32) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            f.extend([x0, x1]);
+            t.extend([2.0 * x0 - x1, rng.random_range(-1.0..1.0), 0.5]);
+        }
+        let r2 = probe_r2_per_dim(&f, 2, &t, 3, 1).unwrap();
+        assert_eq!(r2.len(), 3);
+        let (r0, r1) = (r2[0].unwrap(), r2[1].unwrap());
+        assert!(r0 > 0.95, "2·x0 − x1 is read from (x0, x1): R² {r0}");
+        assert!(r1.abs() < 0.1, "independent noise is not: R² {r1}");
+        assert_eq!(r2[2], None, "a constant dimension has no R²");
+        let mean = probe_r2(&f, 2, &t, 3, 1).unwrap();
+        assert!(
+            (mean - (r0 + r1) / 2.0).abs() < 1e-12,
+            "{mean} vs {r0}, {r1}"
+        );
+    }
 }
