@@ -65,6 +65,15 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
         "  probe R² for c from the mean encodings: μ_s {:.3}, μ_a {:.3}",
         rep.r2_c_from_mean_z_state, rep.r2_c_from_mean_z_action
     );
+    let mean = |v: &[Option<f64>]| {
+        let x: Vec<f64> = v.iter().flatten().copied().collect();
+        x.iter().sum::<f64>() / x.len().max(1) as f64
+    };
+    println!(
+        "  probe R² for the state (mean over its dimensions; per dimension in invariance.json): from z_s {:.3}, from μ_s {:.3}",
+        mean(&rep.r2_state_from_z_state_per_dim),
+        mean(&rep.r2_state_from_mean_z_state_per_dim)
+    );
     Ok(())
 }
 
