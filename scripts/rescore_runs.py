@@ -4,7 +4,7 @@
     scripts/rescore_runs.py EXPERIMENT_DIR LABEL RUN_DIR_PATTERN
 
 RUN_DIR_PATTERN contains {mode} (int/ext), {t} (target index) and {s} (seed), e.g.
-runs/hck_mean/{mode}_{t}_s{s}_mean. Prints the pooled and per-target scores (mean ± std over
+runs/latent_mean/half_cheetah_keypoint_small/{mode}_{t}_s{s}_mean. Prints the pooled and per-target scores (mean ± std over
 seeds × targets, as the experiment's table: population std) beside the experiment's own
 variants, and the per-run returns.
 """
