@@ -9,7 +9,7 @@ use crate::expert::code_version;
 use anyhow::{bail, Result};
 use candle_core::Device;
 use irgail_core::dataset;
-use irgail_learn::repr::probe::{report, InvarianceReport};
+use irgail_learn::repr::probe::{mean_r2, report, InvarianceReport};
 use irgail_learn::repr::{DataInfo, ReprConfig, ReprLosses, ReprTrainer};
 use irgail_robots::Family;
 use std::io::Write;
@@ -65,14 +65,10 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
         "  probe R² for c from the mean encodings: μ_s {:.3}, μ_a {:.3}",
         rep.r2_c_from_mean_z_state, rep.r2_c_from_mean_z_action
     );
-    let mean = |v: &[Option<f64>]| {
-        let x: Vec<f64> = v.iter().flatten().copied().collect();
-        x.iter().sum::<f64>() / x.len().max(1) as f64
-    };
     println!(
         "  probe R² for the state (mean over its dimensions; per dimension in invariance.json): from z_s {:.3}, from μ_s {:.3}",
-        mean(&rep.r2_state_from_z_state_per_dim),
-        mean(&rep.r2_state_from_mean_z_state_per_dim)
+        mean_r2(&rep.r2_state_from_z_state_per_dim),
+        mean_r2(&rep.r2_state_from_mean_z_state_per_dim)
     );
     Ok(())
 }

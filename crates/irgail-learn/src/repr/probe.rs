@@ -26,15 +26,19 @@ pub fn probe_r2(
     tdim: usize,
     seed: u64,
 ) -> Result<f64> {
-    let r2s: Vec<f64> = probe_r2_per_dim(features, fdim, targets, tdim, seed)?
-        .into_iter()
-        .flatten()
-        .collect();
-    Ok(if r2s.is_empty() {
+    Ok(mean_r2(&probe_r2_per_dim(
+        features, fdim, targets, tdim, seed,
+    )?))
+}
+
+/// The mean of the per-dimension R² values that exist (0 when none does).
+pub fn mean_r2(r2s: &[Option<f64>]) -> f64 {
+    let r: Vec<f64> = r2s.iter().flatten().copied().collect();
+    if r.is_empty() {
         0.0
     } else {
-        r2s.iter().sum::<f64>() / r2s.len() as f64
-    })
+        r.iter().sum::<f64>() / r.len() as f64
+    }
 }
 
 /// The probe of [`probe_r2`], its R² for each target dimension (`None` where the dimension does
