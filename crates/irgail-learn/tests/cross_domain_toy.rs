@@ -99,6 +99,7 @@ fn irgail_imitates_other_motors_experts_through_the_invariant_codes() {
     let feat = Featurizer::Latent {
         model: Box::new(model),
         sample: true,
+        parts: irgail_learn::imitation::EncodedParts::Both,
     };
     let mut drng = rand_pcg::Pcg32::seed_from_u64(1);
     let disc = Discriminator::new(

@@ -16,7 +16,8 @@ use irgail_core::dataset::{self, DatasetHeader, Transitions};
 use irgail_core::Env;
 use irgail_learn::imitation::trainer::IterationStats;
 use irgail_learn::imitation::{
-    DiscConfig, Discriminator, ExpertData, Features, Featurizer, Imitator, ImitatorState,
+    DiscConfig, Discriminator, EncodedParts, ExpertData, Features, Featurizer, Imitator,
+    ImitatorState,
 };
 use irgail_learn::ppo::{evaluate, Ppo, PpoState};
 use irgail_learn::repr::ReprModel;
@@ -75,6 +76,11 @@ pub struct ImitateArgs {
     /// representation is invariant) or their means.
     #[arg(long, default_value = "sample")]
     pub latent: LatentInput,
+    /// Which of the state and the action IR-GAIL's discriminator sees encoded: both (the
+    /// paper's), state (z_s with the raw action) or action (the raw state with z_a); the last
+    /// two are diagnostics of where the representation loses what the discriminator needs.
+    #[arg(long, default_value = "both")]
+    pub encode: EncodedParts,
     /// Evaluation episodes of the final policy (deterministic).
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 10)]
     pub eval_episodes: usize,
@@ -232,6 +238,9 @@ struct ImitationInfo {
     data: String,
     repr: Option<String>,
     latent: Option<LatentInput>,
+    /// Missing in runs from before it: `both`.
+    #[serde(default)]
+    encode: EncodedParts,
     disc: DiscConfig,
 }
 
@@ -273,6 +282,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             Featurizer::Latent {
                 model: Box::new(load_repr(dir, family, obs)?),
                 sample: args.latent == LatentInput::Sample,
+                parts: args.encode,
             }
         }
         Features::Raw => {
@@ -290,6 +300,11 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
         data: args.data.display().to_string(),
         repr: args.repr.as_ref().map(|p| p.display().to_string()),
         latent: (spec.features == Features::Latent).then_some(args.latent),
+        encode: if spec.features == Features::Latent {
+            args.encode
+        } else {
+            EncodedParts::Both
+        },
         disc: disc_cfg.clone(),
     };
     let run = RunInfo {

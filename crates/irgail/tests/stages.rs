@@ -117,6 +117,7 @@ fn expert_collect_representation_and_imitation_return_what_they_wrote() {
             sets: vec![],
             disc_sets: vec![],
             latent: LatentInput::Sample,
+            encode: irgail_learn::imitation::EncodedParts::Both,
             eval_episodes: 3,
             checkpoint_every: 10,
             quiet: true,

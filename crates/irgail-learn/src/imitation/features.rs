@@ -4,6 +4,37 @@ use crate::repr::ReprModel;
 use crate::{LearnError, Result};
 use rand::Rng;
 use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+/// Which half of an IR-GAIL feature row comes from the encoders; a diagnostic split of what the
+/// discriminator loses in the representation (the paper encodes both).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EncodedParts {
+    /// (z_s, z_a): the paper's.
+    #[default]
+    Both,
+    /// (z_s, raw a).
+    State,
+    /// (raw s, z_a).
+    Action,
+}
+
+impl std::str::FromStr for EncodedParts {
+    type Err = LearnError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "both" => Ok(EncodedParts::Both),
+            "state" => Ok(EncodedParts::State),
+            "action" => Ok(EncodedParts::Action),
+            _ => Err(LearnError::config(
+                "encoded parts",
+                s,
+                "both, state (z_s with the raw action) or action (the raw state with z_a)",
+            )),
+        }
+    }
+}
 
 /// Maps (s, a, c) rows to discriminator feature rows.
 pub enum Featurizer {
@@ -26,6 +57,8 @@ pub enum Featurizer {
         model: Box<ReprModel>,
         /// Draw z from the posteriors (fresh noise on every call).
         sample: bool,
+        /// Which of s and a are encoded (the other is passed as it is).
+        parts: EncodedParts,
     },
 }
 
@@ -42,7 +75,16 @@ impl Featurizer {
     pub fn dim(&self) -> usize {
         match self {
             Featurizer::Raw { obs_dim, act_dim } => obs_dim + act_dim,
-            Featurizer::Latent { model: m, .. } => m.cfg.z_state + m.cfg.z_action,
+            Featurizer::Latent {
+                model: m, parts, ..
+            } => {
+                let (s, a) = match parts {
+                    EncodedParts::Both => (m.cfg.z_state, m.cfg.z_action),
+                    EncodedParts::State => (m.cfg.z_state, m.dims.1),
+                    EncodedParts::Action => (m.dims.0, m.cfg.z_action),
+                };
+                s + a
+            }
         }
     }
 
@@ -70,7 +112,11 @@ impl Featurizer {
                 .zip(a.chunks(ad))
                 .flat_map(|(s, a)| s.iter().chain(a).copied())
                 .collect()),
-            Featurizer::Latent { model: m, sample } => {
+            Featurizer::Latent {
+                model: m,
+                sample,
+                parts,
+            } => {
                 let (mut zs, ss) = m.state_posteriors(s, c)?;
                 let (mut za, sa) = m.action_posteriors(a, c)?;
                 if *sample {
@@ -78,7 +124,14 @@ impl Featurizer {
                         *z += sd * rng.sample::<f32, _>(StandardNormal);
                     }
                 }
-                let (ds, da) = (m.cfg.z_state, m.cfg.z_action);
+                // The noise is drawn for both halves whatever `parts` says, so that a split
+                // run's encoded half sees the same draws as the paper's.
+                let (mut ds, mut da) = (m.cfg.z_state, m.cfg.z_action);
+                match parts {
+                    EncodedParts::Both => {}
+                    EncodedParts::State => (za, da) = (a.to_vec(), ad),
+                    EncodedParts::Action => (zs, ds) = (s.to_vec(), od),
+                }
                 Ok(zs
                     .chunks(ds)
                     .zip(za.chunks(da))
@@ -86,5 +139,65 @@ impl Featurizer {
                     .collect())
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::repr::model::Standardizer;
+    use crate::repr::ReprConfig;
+    use candle_core::Device;
+    use rand::SeedableRng;
+
+    fn model() -> ReprModel {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(0);
+        let id = |d| Standardizer {
+            mean: vec![0.0; d],
+            std: vec![1.0; d],
+        };
+        let cfg = ReprConfig {
+            z_state: 2,
+            z_action: 3,
+            ..ReprConfig::default()
+        };
+        ReprModel::new(
+            cfg,
+            (4, 1, 2),
+            (id(4), id(1), id(2)),
+            &mut rng,
+            &Device::Cpu,
+        )
+        .unwrap()
+    }
+
+    /// Each split passes its raw half through unchanged and puts the encoders' means (no
+    /// sampling) in the other, in the order (state part, action part).
+    #[test]
+    fn the_encoded_parts_choose_which_half_is_a_code() {
+        let s = [0.1, -0.2, 0.3, 0.4, 1.0, 0.5, -0.5, 0.0];
+        let a = [0.7, -0.9];
+        let c = [1.0, 1.2, 0.8, 1.1];
+        let m = model();
+        let (zs, _) = m.state_posteriors(&s, &c).unwrap();
+        let (za, _) = m.action_posteriors(&a, &c).unwrap();
+        let rows = |parts| {
+            let f = Featurizer::Latent {
+                model: Box::new(model()),
+                sample: false,
+                parts,
+            };
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            (f.dim(), f.rows(&s, &a, &c, &mut rng).unwrap())
+        };
+        let both: Vec<f32> = [&zs[..2], &za[..3], &zs[2..], &za[3..]].concat();
+        assert_eq!(rows(EncodedParts::Both), (5, both));
+        let state: Vec<f32> = [&zs[..2], &a[..1], &zs[2..], &a[1..]].concat();
+        assert_eq!(rows(EncodedParts::State), (3, state));
+        let action: Vec<f32> = [&s[..4], &za[..3], &s[4..], &za[3..]].concat();
+        assert_eq!(rows(EncodedParts::Action), (7, action));
+        assert!("Action".parse::<EncodedParts>().unwrap() == EncodedParts::Action);
+        let e = "posture".parse::<EncodedParts>().unwrap_err().to_string();
+        assert!(e.contains("posture") && e.contains("both, state"), "{e}");
     }
 }

@@ -496,6 +496,7 @@ fn run_args(
         sets: s.settings.ppo.clone(),
         disc_sets: s.settings.disc.clone(),
         latent: s.settings.imitate.latent,
+        encode: s.settings.imitate.encode,
         eval_episodes: p.eval_episodes,
         checkpoint_every: 10,
         quiet,

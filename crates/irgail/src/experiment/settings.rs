@@ -10,6 +10,7 @@
 //! protocol's own, so they override it.
 use crate::imitate::LatentInput;
 use anyhow::{bail, Context, Result};
+use irgail_learn::imitation::EncodedParts;
 use irgail_robots::sampling::Ball;
 use irgail_robots::{Family, RobotConfig};
 use serde::{Deserialize, Serialize};
@@ -117,12 +118,17 @@ impl DataSettings {
 pub struct ImitateSettings {
     /// What IR-GAIL's discriminator sees of the encoders: posterior samples or means.
     pub latent: LatentInput,
+    /// Which of s and a the discriminator sees encoded (`both`, the paper's; `state`, `action`:
+    /// diagnostics). Missing in experiments from before it: `both`.
+    #[serde(default)]
+    pub encode: EncodedParts,
 }
 
 impl Default for ImitateSettings {
     fn default() -> Self {
         Self {
             latent: LatentInput::Sample,
+            encode: EncodedParts::Both,
         }
     }
 }
@@ -297,10 +303,19 @@ mod tests {
                 "env_threads=1".into(),
                 "ppo.num_envs=2".into(),
                 "imitate.latent=mean".into(),
+                "imitate.encode=state".into(),
             ],
         )
         .unwrap();
         assert_eq!(s.imitate.latent, LatentInput::Mean);
+        assert_eq!(s.imitate.encode, EncodedParts::State);
+        let both = Settings::new(Protocol::Ours, &[]).unwrap();
+        assert_eq!(both.imitate.encode, EncodedParts::Both);
+        let old: ImitateSettings = serde_json::from_str(r#"{"latent": "sample"}"#).unwrap();
+        assert_eq!(
+            old, both.imitate,
+            "an experiment.json from before the setting"
+        );
         assert!(s.plan.is_empty(), "the budget's numbers unless asked for");
         let n = Settings::new(Protocol::Ours, &["plan.imitation_steps=450000".into()]).unwrap();
         assert_eq!(n.plan, vec!["imitation_steps=450000"]);
