@@ -145,32 +145,12 @@ impl Featurizer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::repr::model::Standardizer;
-    use crate::repr::ReprConfig;
-    use candle_core::Device;
+    use crate::repr::model::untrained;
     use rand::SeedableRng;
 
     fn model() -> ReprModel {
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(0);
-        let id = |d| Standardizer {
-            mean: vec![0.0; d],
-            std: vec![1.0; d],
-        };
-        let cfg = ReprConfig {
-            z_state: 2,
-            z_action: 3,
-            ..ReprConfig::default()
-        };
-        ReprModel::new(
-            cfg,
-            (4, 1, 2),
-            (id(4), id(1), id(2)),
-            &mut rng,
-            &Device::Cpu,
-        )
-        .unwrap()
+        untrained((4, 1, 2), (2, 3))
     }
-
     /// Each split passes its raw half through unchanged and puts the encoders' means (no
     /// sampling) in the other, in the order (state part, action part).
     #[test]

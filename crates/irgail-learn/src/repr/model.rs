@@ -330,6 +330,30 @@ impl ReprModel {
     }
 }
 
+/// An untrained model (seed 0) for data of `dims` (state, action, configuration) with codes of
+/// `z` (state, action) and identity standardisation, for tests.
+#[cfg(test)]
+pub(crate) fn untrained(dims: (usize, usize, usize), z: (usize, usize)) -> ReprModel {
+    let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(0);
+    let id = |d| Standardizer {
+        mean: vec![0.0; d],
+        std: vec![1.0; d],
+    };
+    let cfg = ReprConfig {
+        z_state: z.0,
+        z_action: z.1,
+        ..ReprConfig::default()
+    };
+    ReprModel::new(
+        cfg,
+        dims,
+        (id(dims.0), id(dims.1), id(dims.2)),
+        &mut rng,
+        &Device::Cpu,
+    )
+    .expect("a valid configuration")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -349,24 +373,7 @@ mod tests {
 
     #[test]
     fn encoding_checks_the_configuration_length() {
-        let mut rng = <rand_pcg::Pcg64 as rand::SeedableRng>::seed_from_u64(0);
-        let id = |d| Standardizer {
-            mean: vec![0.0; d],
-            std: vec![1.0; d],
-        };
-        let cfg = ReprConfig {
-            z_state: 2,
-            z_action: 1,
-            ..ReprConfig::default()
-        };
-        let m = ReprModel::new(
-            cfg,
-            (3, 1, 2),
-            (id(3), id(1), id(2)),
-            &mut rng,
-            &Device::Cpu,
-        )
-        .unwrap();
+        let m = untrained((3, 1, 2), (2, 1));
         assert_eq!(m.encode_states(&[0.0; 6], &[1.0; 4]).unwrap().len(), 4);
         let e = m
             .encode_states(&[0.0; 6], &[1.0; 3])
