@@ -5,6 +5,13 @@
 # bench/results/ppo_returns.csv (final training return = mean of the last 20 episodes, and a
 # 10-episode deterministic evaluation), then prints a summary table.
 # Usage: bench/ppo_returns.sh [STEPS] [SEEDS] [JOBS] [ROBOTS...]
+# VARIANTS (environment, default "default tuned") picks the configurations, in order:
+#   default   CleanRL's preset (1 env x 2048 steps)
+#   tuned     the robot's rl-zoo preset
+#   envs8     CleanRL's preset with 8 envs x 256 steps (the same 2048-step batch; the fast
+#             configuration of docs/ppo.md). Env threads do not change a run's result, so it
+#             runs with one env thread: JOBS trainings stay one core each.
+# OUT (environment) names the CSV, default bench/results/ppo_returns.csv.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 steps=${1:-1000000}
@@ -16,7 +23,8 @@ cd "$root"
 ./scripts/setup_mujoco.sh
 cargo build --release --quiet -p irgail
 runs="$root/runs/ppo_returns"
-out="$root/bench/results/ppo_returns.csv"
+out="${OUT:-$root/bench/results/ppo_returns.csv}"
+variants=${VARIANTS:-default tuned}
 mkdir -p "$runs"
 [ -f "$out" ] || echo "robot,preset,seed,steps,train_return,eval_return_mean,eval_return_std,wall_seconds,commit" > "$out"
 commit=$(git rev-parse --short HEAD)
@@ -25,30 +33,34 @@ bin="$runs/irgail-$commit"
 cp target/release/irgail "$bin"
 
 one() {
-  local robot=$1 preset=$2 seed=$3
-  local dir="$runs/${robot}_${preset}_s${seed}_${steps}"
-  local name="${robot},${preset},${seed},${steps},"
+  local robot=$1 variant=$2 seed=$3
+  local preset=$variant extra=()
+  case "$variant" in
+    envs8) preset=default; extra=(--set num_envs=8 --set num_steps=256) ;;
+  esac
+  local dir="$runs/${robot}_${variant}_s${seed}_${steps}"
+  local name="${robot},${variant},${seed},${steps},"
   grep -q "^${name}" "$out" && return 0
   local t0=$(date +%s)
-  "$bin" train-expert --robot "$robot" --preset "$preset" --steps "$steps" --seed "$seed" \
-    --out "$dir" --quiet --checkpoint-every 20 > "$dir.log" 2>&1 || { echo "FAILED: $robot $preset $seed (see $dir.log)"; return 0; }
+  "$bin" train-expert --robot "$robot" --preset "$preset" "${extra[@]}" --steps "$steps" --seed "$seed" \
+    --out "$dir" --quiet --checkpoint-every 20 > "$dir.log" 2>&1 || { echo "FAILED: $robot $variant $seed (see $dir.log)"; return 0; }
   local t1=$(date +%s)
   local train=$(tail -n 1 "$dir/progress.csv" | cut -d, -f3)
   local eval=$("$bin" evaluate --policy "$dir" --episodes 10 --deterministic)
   local mean=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\1/')
   local std=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\2/')
   echo "${name}${train},${mean},${std},$((t1 - t0)),${commit}" >> "$out"
-  echo "done: $robot $preset seed $seed: train $train, eval $mean ± $std ($((t1 - t0)) s)"
+  echo "done: $robot $variant seed $seed: train $train, eval $mean ± $std ($((t1 - t0)) s)"
 }
 export -f one
 export runs out steps commit bin
 
-# Default presets first (cheaper), then the tuned ones.
+# In the order of VARIANTS (the default preset first: cheaper).
 {
-  for preset in default tuned; do
+  for variant in $variants; do
     for seed in $(seq 1 "$seeds"); do
       for robot in $robots; do
-        p=$preset; [ "$preset" = tuned ] && p=$robot
+        p=$variant; [ "$variant" = tuned ] && p=$robot
         echo "$robot $p $seed"
       done
     done
