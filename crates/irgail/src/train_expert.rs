@@ -12,7 +12,7 @@ use crate::RobotArgs;
 use anyhow::{bail, Context, Result};
 use candle_core::Device;
 use irgail_learn::ppo::{Ppo, PpoConfig, PpoState, UpdateStats};
-use irgail_robots::RobotEnv;
+use irgail_robots::{Family, RobotEnv};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -30,8 +30,10 @@ pub struct TrainExpertArgs {
     /// Output directory (created; a run already there is resumed).
     #[arg(long)]
     pub out: PathBuf,
-    /// PPO preset: default (CleanRL) or a robot name (rl-zoo's tuned settings).
-    #[arg(long, default_value = "default")]
+    /// PPO preset: auto (per family, the fastest preset whose returns matched CleanRL's: fast for
+    /// the pendulums, Hopper and HalfCheetah, default for Walker2d and Swimmer), default (CleanRL),
+    /// fast (CleanRL's batch on 8 envs and 2 env threads) or a robot name (rl-zoo's tuned settings).
+    #[arg(long, default_value = AUTO)]
     pub preset: String,
     /// TOML file with PPO settings on top of the preset.
     #[arg(long)]
@@ -45,6 +47,34 @@ pub struct TrainExpertArgs {
     /// No progress bar (a line per checkpoint instead).
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// The name of `--preset`'s default, resolved per family by [`resolve_preset`].
+pub const AUTO: &str = "auto";
+
+/// What `--preset auto` trains on each family. `fast` where its returns at 1M steps, 3 seeds,
+/// matched or beat CleanRL's single env in the A/B of docs/benchmarks.md ("PPO's fast
+/// configuration as the default", deterministic evaluation: IPend 1000 / 1000, IDPend 7234 /
+/// 6100, Hopper 3050 / 2967, HalfCheetah 3616 / 1886); CleanRL's `default` where they fell short
+/// (Walker2d 3487 / 4800, Swimmer 45 / 116).
+pub fn auto_preset(family: Family) -> &'static str {
+    match family {
+        Family::Walker2d | Family::Swimmer => "default",
+        Family::InvertedPendulum
+        | Family::InvertedDoublePendulum
+        | Family::Hopper
+        | Family::HalfCheetah => "fast",
+    }
+}
+
+/// `preset` with `auto` replaced by the family's choice ([`auto_preset`]); run.json records this
+/// name, so a run started with `auto` resumes with the preset it resolved to, and vice versa.
+pub fn resolve_preset(preset: &str, family: Family) -> &str {
+    if preset == AUTO {
+        auto_preset(family)
+    } else {
+        preset
+    }
 }
 
 /// The PPO configuration: preset, then file, then `--set` overrides.
@@ -116,13 +146,14 @@ pub fn train(
     parent: Option<&indicatif::ProgressBar>,
 ) -> Result<ExpertOutput> {
     let config = args.robot.robot_config()?;
-    let cfg = ppo_config(&args.preset, args.ppo_config.as_deref(), &args.sets)?;
+    let preset = resolve_preset(&args.preset, config.family());
+    let cfg = ppo_config(preset, args.ppo_config.as_deref(), &args.sets)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let run = RunInfo {
         robot: config.clone(),
         obs: args.robot.obs,
-        preset: args.preset.clone(),
+        preset: preset.to_string(),
         seed: args.seed,
         total_steps: args.steps,
         code_version: code_version(),
@@ -244,4 +275,29 @@ pub fn train(
         recent_return,
         recent_length,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_resolves_per_family_and_named_presets_pass_through() {
+        for f in [
+            Family::InvertedPendulum,
+            Family::InvertedDoublePendulum,
+            Family::Hopper,
+            Family::HalfCheetah,
+        ] {
+            assert_eq!(resolve_preset(AUTO, f), "fast", "{f:?}");
+        }
+        for f in [Family::Walker2d, Family::Swimmer] {
+            assert_eq!(resolve_preset(AUTO, f), "default", "{f:?}");
+        }
+        assert_eq!(resolve_preset("hopper", Family::Walker2d), "hopper");
+        assert_eq!(resolve_preset("default", Family::Hopper), "default");
+        for f in Family::ALL {
+            PpoConfig::preset(auto_preset(f)).unwrap();
+        }
+    }
 }

@@ -67,6 +67,13 @@ fn ppo_reaches_900_on_the_inverted_pendulum() {
         assert!(dir.join(f).exists(), "missing {f}");
     }
     assert_eq!(updates_in_log(&dir), (1..=40).collect::<Vec<_>>());
+    // The plain command trains `--preset auto`, which is `fast` on this family: 8 envs.
+    let info: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(info["preset"], "fast");
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("policy.json")).unwrap()).unwrap();
+    assert_eq!(meta["ppo"]["cfg"]["num_envs"], 8);
     let e = run(&[
         "evaluate",
         "--policy",
@@ -122,6 +129,8 @@ fn a_killed_run_resumes_without_losing_or_repeating_updates() {
         "num_steps=512",
         "--set",
         "num_minibatches=8",
+        "--preset",
+        "default",
     ];
     let mut child = bin()
         .args(args)

@@ -92,9 +92,11 @@ impl Default for PpoConfig {
     }
 }
 
-/// The names of the presets: `default` (CleanRL) and one tuned preset per robot.
-pub const PRESETS: [&str; 7] = [
+/// The names of the presets: `default` (CleanRL), `fast` (CleanRL's batch on 8 envs) and one
+/// tuned preset per robot.
+pub const PRESETS: [&str; 8] = [
     "default",
+    "fast",
     "inverted_pendulum",
     "inverted_double_pendulum",
     "hopper",
@@ -129,6 +131,14 @@ impl PpoConfig {
     pub fn preset(name: &str) -> Result<Self> {
         let c = match name {
             "default" => PpoConfig::default(),
+            // CleanRL's 2048-step batch as 8 envs × 256 steps on two env threads (the threads do
+            // not change the result): docs/ppo.md and docs/benchmarks.md for its speed and returns.
+            "fast" => PpoConfig {
+                num_envs: 8,
+                num_steps: 256,
+                env_threads: 2,
+                ..PpoConfig::default()
+            },
             // rl-zoo InvertedPendulum-v2 (its pendulum keys are v2: there are no v4/v5 keys).
             "inverted_pendulum" => PpoConfig {
                 gamma: 0.999,
@@ -397,6 +407,21 @@ mod tests {
             PpoConfig::preset(p).unwrap().validate().unwrap();
         }
         assert_eq!(PpoConfig::preset("swimmer").unwrap().gamma, 0.9999);
+        // `fast` is CleanRL's learner with the same batch and minibatches on 8 envs.
+        let f = PpoConfig::preset("fast").unwrap();
+        assert_eq!(
+            (f.num_envs, f.num_steps, f.batch_size(), f.minibatch_size()),
+            (8, 256, 2048, 64)
+        );
+        assert_eq!(
+            PpoConfig {
+                num_envs: 1,
+                num_steps: 2048,
+                env_threads: 1,
+                ..f
+            },
+            PpoConfig::default()
+        );
         assert_eq!(
             PpoConfig::preset("inverted_double_pendulum")
                 .unwrap()
@@ -450,8 +475,11 @@ mod tests {
             e.contains("unknown field") && e.contains("learning_rate"),
             "{e}"
         );
-        let e = PpoConfig::preset("fast").unwrap_err().to_string();
-        assert!(e.contains("preset = fast") && e.contains("hopper"), "{e}");
+        let e = PpoConfig::preset("fastest").unwrap_err().to_string();
+        assert!(
+            e.contains("preset = fastest") && e.contains("hopper"),
+            "{e}"
+        );
         assert!(PpoConfig::from_toml(&PpoConfig::default(), "gama = 0.9").is_err());
     }
 }
