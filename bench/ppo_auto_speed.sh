@@ -10,10 +10,10 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 steps=${1:-204800}
 repeats=${2:-3}
 shift $(( $# > 2 ? 2 : $# )) || true
-robots=${*:-inverted_pendulum inverted_double_pendulum swimmer hopper walker2d half_cheetah}
 cd "$root"
-./scripts/setup_mujoco.sh
-cargo build --release --quiet -p irgail
+. bench/common.sh
+robots=${*:-$ALL_ROBOTS}
+build_irgail
 bin="$root/target/release/irgail"
 out="$root/bench/results/ppo_auto_speed.csv"
 [ -f "$out" ] || echo "robot,preset,repeat,steps,wall_seconds,steps_per_second,commit" > "$out"

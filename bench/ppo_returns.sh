@@ -18,10 +18,10 @@ steps=${1:-1000000}
 seeds=${2:-3}
 jobs=${3:-2}
 shift $(( $# > 3 ? 3 : $# )) || true
-robots=${*:-inverted_pendulum inverted_double_pendulum swimmer hopper walker2d half_cheetah}
 cd "$root"
-./scripts/setup_mujoco.sh
-cargo build --release --quiet -p irgail
+. bench/common.sh
+robots=${*:-$ALL_ROBOTS}
+build_irgail
 runs="$root/runs/ppo_returns"
 out="${OUT:-$root/bench/results/ppo_returns.csv}"
 variants=${VARIANTS:-default tuned}

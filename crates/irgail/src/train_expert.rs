@@ -147,6 +147,12 @@ pub fn train(
 ) -> Result<ExpertOutput> {
     let config = args.robot.robot_config()?;
     let preset = resolve_preset(&args.preset, config.family());
+    if !irgail_learn::ppo::PRESETS.contains(&preset) {
+        bail!(
+            "--preset {preset}: valid presets: {AUTO} (the default), {}",
+            irgail_learn::ppo::PRESETS.join(", ")
+        );
+    }
     let cfg = ppo_config(preset, args.ppo_config.as_deref(), &args.sets)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;

@@ -199,7 +199,7 @@ fn bad_options_and_checkpoints_are_refused() {
             "--preset",
             "fastest",
         ],
-        "valid presets: default",
+        "--preset fastest: valid presets: auto (the default), default, fast",
     );
     fails(
         &[
