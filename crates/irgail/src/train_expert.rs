@@ -154,6 +154,15 @@ pub fn train(
         );
     }
     let cfg = ppo_config(preset, args.ppo_config.as_deref(), &args.sets)?;
+    if args.preset == AUTO {
+        eprintln!(
+            "--preset auto: {preset} on {} ({} env(s) × {} steps, {} env thread(s); docs/ppo.md)",
+            config.family(),
+            cfg.num_envs,
+            cfg.num_steps,
+            cfg.env_threads
+        );
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let run = RunInfo {
