@@ -184,8 +184,17 @@ pub fn train(
                 == (&b.robot, b.obs, &b.preset, b.seed, b.total_steps)
         };
         if !same(&saved, &run) {
+            // Runs started before `auto` became the default recorded `default` on every family.
+            let hint = if args.preset == AUTO && saved.preset != run.preset {
+                format!(
+                    " (--preset auto chose {} here; to resume this run, pass --preset {})",
+                    run.preset, saved.preset
+                )
+            } else {
+                String::new()
+            };
             bail!(
-                "{} holds a different run ({} {} preset {} seed {} for {} steps); use another --out or the same options",
+                "{} holds a different run ({} {} preset {} seed {} for {} steps); use another --out or the same options{hint}",
                 args.out.display(),
                 saved.robot,
                 saved.obs,

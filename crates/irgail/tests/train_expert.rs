@@ -164,6 +164,17 @@ fn a_killed_run_resumes_without_losing_or_repeating_updates() {
     assert!(
         !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("holds a different run")
     );
+    // Without --preset (auto: fast on this family) the run started with `default` is refused
+    // with the option that resumes it.
+    let o = run(&args[..args.len() - 2]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && err.contains(
+                "--preset auto chose fast here; to resume this run, pass --preset default"
+            ),
+        "{err}"
+    );
     let o = run(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
