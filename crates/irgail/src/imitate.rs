@@ -260,7 +260,8 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
     let config = args.robot.robot_config()?;
     let family = config.family();
     let obs = args.robot.obs;
-    let cfg = crate::train_expert::ppo_config(&args.preset, None, &args.sets)?;
+    let base = irgail_learn::ppo::PpoConfig::preset(&args.preset)?;
+    let cfg = crate::train_expert::ppo_config(base, None, &args.sets)?;
     let disc_cfg = disc_config(&args.disc_sets)?;
     let (demos, header) = load_data(&args.data.join("demos.safetensors"), family, obs)?;
     let n_experts = header.robots.len() as u32;

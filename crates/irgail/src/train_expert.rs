@@ -77,9 +77,9 @@ pub fn resolve_preset(preset: &str, family: Family) -> &str {
     }
 }
 
-/// The PPO configuration: preset, then file, then `--set` overrides.
-pub fn ppo_config(preset: &str, file: Option<&Path>, sets: &[String]) -> Result<PpoConfig> {
-    let mut cfg = PpoConfig::preset(preset)?;
+/// The PPO configuration: `base` (a preset), then file, then `--set` overrides.
+pub fn ppo_config(base: PpoConfig, file: Option<&Path>, sets: &[String]) -> Result<PpoConfig> {
+    let mut cfg = base;
     if let Some(f) = file {
         let text = std::fs::read_to_string(f)
             .with_context(|| format!("cannot read PPO config {}", f.display()))?;
@@ -147,13 +147,9 @@ pub fn train(
 ) -> Result<ExpertOutput> {
     let config = args.robot.robot_config()?;
     let preset = resolve_preset(&args.preset, config.family());
-    if !irgail_learn::ppo::PRESETS.contains(&preset) {
-        bail!(
-            "--preset {preset}: valid presets: {AUTO} (the default), {}",
-            irgail_learn::ppo::PRESETS.join(", ")
-        );
-    }
-    let cfg = ppo_config(preset, args.ppo_config.as_deref(), &args.sets)?;
+    let base = PpoConfig::preset(preset)
+        .with_context(|| format!("--preset {preset}: {AUTO} (the default) is valid too"))?;
+    let cfg = ppo_config(base, args.ppo_config.as_deref(), &args.sets)?;
     if args.preset == AUTO {
         eprintln!(
             "--preset auto: {preset} on {} ({} env(s) × {} steps, {} env thread(s); docs/ppo.md)",

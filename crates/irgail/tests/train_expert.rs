@@ -210,7 +210,7 @@ fn bad_options_and_checkpoints_are_refused() {
             "--preset",
             "fastest",
         ],
-        "--preset fastest: valid presets: auto (the default), default, fast",
+        "--preset fastest: auto (the default) is valid too: invalid configuration: preset = fastest (valid presets: default, fast,",
     );
     fails(
         &[

@@ -222,7 +222,8 @@ impl Settings {
         // Check the representation and discriminator lines now, not an hour into the run.
         crate::train_repr::config(&repr).context("--set repr.")?;
         crate::imitate::disc_config(&disc).context("--set disc.")?;
-        crate::train_expert::ppo_config("default", None, &ppo).context("--set (PPO)")?;
+        crate::train_expert::ppo_config(irgail_learn::ppo::PpoConfig::default(), None, &ppo)
+            .context("--set (PPO)")?;
         Ok(Self {
             protocol,
             data,
