@@ -404,7 +404,7 @@ impl<E: Env> Ppo<E> {
                 // back-propagated on its own, on two threads where the env pool has two; the
                 // summed gradients equal those of pg_loss + vf·v_loss. The losses are fused candle
                 // ops with analytic gradients (see fused.rs).
-                let policy = &self.policy;
+                let (policy, opt) = (&self.policy, &self.opt);
                 let actor = || -> Result<_> {
                     let (pg_loss, diag) = fused::policy_loss(
                         &policy.mean(&obs)?,
@@ -418,7 +418,7 @@ impl<E: Env> Ppo<E> {
                             diagnostics: Default::default(),
                         },
                     )?;
-                    let grads = pg_loss.backward()?;
+                    let grads = opt.read_grads(&pg_loss.backward()?)?;
                     Ok((pg_loss, diag, grads))
                 };
                 let critic = || -> Result<_> {
@@ -431,7 +431,7 @@ impl<E: Env> Ppo<E> {
                         },
                     )?;
                     let scaled = (&v_loss * cfg.vf_coef)?;
-                    let grads = scaled.backward()?;
+                    let grads = opt.read_grads(&scaled.backward()?)?;
                     Ok((v_loss, scaled, grads))
                 };
                 // The critic on the pool's worker, the actor on this thread.
@@ -446,9 +446,12 @@ impl<E: Env> Ppo<E> {
                         what: format!("the PPO loss ({loss_value})"),
                     });
                 }
-                let norm = self
-                    .opt
-                    .step_sum(&[&actor_grads, &critic_grads], Some(cfg.max_grad_norm))?;
+                // Each half's variables are updated on the thread that computed their gradients.
+                let norm = self.opt.step_parts(
+                    vec![actor_grads, critic_grads],
+                    Some(cfg.max_grad_norm),
+                    pool,
+                )?;
                 let d = *diag.lock().expect("diagnostics lock");
                 let kl = d.approx_kl;
                 clipped += d.clipped as f64;
