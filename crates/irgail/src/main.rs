@@ -11,6 +11,11 @@ use irgail::{
 };
 use irgail_robots::{Family, ObsMode, RobotConfig};
 
+/// mimalloc instead of glibc's allocator: candle allocates a fresh buffer for every tensor op, and
+/// the env and update threads free each other's buffers (docs/benchmarks.md, "PPO's allocator").
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "irgail",
