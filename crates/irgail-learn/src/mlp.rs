@@ -135,6 +135,31 @@ impl Mlp {
         Ok(h)
     }
 
+    /// [`Mlp::forward`] on a row-major `[batch, in]` slice, without a candle graph: the same
+    /// kernels (so the same numbers, bit for bit) without a tensor per layer, for inference in
+    /// rollouts (CPU f32 parameters).
+    pub fn forward_slice(&self, x: &[f32], batch: usize) -> Result<Vec<f32>> {
+        let mut h: Option<Vec<f32>> = None;
+        for (i, (w, b)) in self.layers.iter().enumerate() {
+            let (out, inp) = w.dims2()?;
+            let input = h.as_deref().unwrap_or(x);
+            if input.len() != batch * inp {
+                return Err(candle_core::Error::Msg(format!(
+                    "layer {i} takes {inp} inputs per row, got {} values for {batch} rows",
+                    input.len()
+                ))
+                .into());
+            }
+            let y = with_slice(w, |w| {
+                with_slice(b, |b| {
+                    crate::linear_op::forward(input, w, b, (batch, inp, out), self.layer_act(i))
+                })
+            })??;
+            h = Some(y);
+        }
+        Ok(h.unwrap_or_else(|| x.to_vec()))
+    }
+
     /// [`Mlp::forward`] on a row-major `[batch, in]` slice without a candle graph, keeping every
     /// layer's output for [`Mlp::backward_traced`] (CPU f32 parameters).
     pub(crate) fn forward_traced(&self, x: Vec<f32>, batch: usize) -> Result<Trace> {
@@ -274,5 +299,44 @@ mod tests {
             .collect();
         let want: f32 = (0..3).map(|j| w1[0][j] * h[j]).sum();
         assert!((y - want).abs() < 1e-6);
+    }
+
+    /// The graph-free pass gives the candle pass's numbers bit for bit (every activation, 1 and
+    /// 7 rows), and a buffer that is not whole rows is an error naming its length.
+    #[test]
+    fn forward_slice_equals_forward_exactly() {
+        for act in [Activation::Tanh, Activation::Relu, Activation::Elu] {
+            let vars = VarMap::new();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+            let mlp = Mlp::new(
+                &vars,
+                "m",
+                &[5, 16, 16, 2],
+                act,
+                1.0,
+                &mut rng,
+                &Device::Cpu,
+            )
+            .unwrap();
+            for rows in [1, 7] {
+                let x: Vec<f32> = (0..rows * 5)
+                    .map(|k| ((k * 37 % 11) as f32 - 5.0) * 0.3)
+                    .collect();
+                let t = Tensor::from_slice(&x, (rows, 5), &Device::Cpu).unwrap();
+                let want = mlp
+                    .forward(&t)
+                    .unwrap()
+                    .flatten_all()
+                    .unwrap()
+                    .to_vec1::<f32>()
+                    .unwrap();
+                let got = mlp.forward_slice(&x, rows).unwrap();
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "{act:?}, {rows} rows");
+                assert!(want.iter().any(|&y| y != 0.0));
+            }
+            let err = mlp.forward_slice(&[0.0; 9], 2).unwrap_err().to_string();
+            assert!(err.contains("9 values for 2 rows"), "{err}");
+        }
     }
 }

@@ -169,9 +169,7 @@ impl ActorCritic {
     /// Actions for a batch of normalised observations: a ~ N(mean, std) drawn with `rng`, or the
     /// mean when `deterministic`; with their log-probabilities and the values.
     pub fn act(&self, obs: &[f32], rng: &mut impl Rng, deterministic: bool) -> Result<Acted> {
-        let x = self.obs_tensor(obs)?;
-        let mean = self.mean(&x)?.flatten_all()?.to_vec1::<f32>()?;
-        let values = self.value(&x)?.to_vec1::<f32>()?;
+        let (mean, values) = self.forward_rows(obs)?;
         let log_std = self.log_std.to_vec1::<f32>()?;
         let a = self.act_dim;
         let mut actions = Vec::with_capacity(mean.len());
@@ -199,7 +197,41 @@ impl ActorCritic {
 
     /// Values only, for a batch of normalised observations.
     pub fn values(&self, obs: &[f32]) -> Result<Vec<f32>> {
+        if self.device.is_cpu() {
+            return self.critic.forward_slice(obs, self.rows(obs)?);
+        }
         Ok(self.value(&self.obs_tensor(obs)?)?.to_vec1::<f32>()?)
+    }
+
+    /// The flat means `[B·A]` and values `[B]` of a batch of normalised observations: on the
+    /// CPU without a candle graph (the same kernels, so the same numbers as [`ActorCritic::mean`]
+    /// and [`ActorCritic::value`]; a rollout step is then a few µs instead of a dozen tensors).
+    fn forward_rows(&self, obs: &[f32]) -> Result<(Vec<f32>, Vec<f32>)> {
+        if self.device.is_cpu() {
+            let rows = self.rows(obs)?;
+            return Ok((
+                self.actor.forward_slice(obs, rows)?,
+                self.critic.forward_slice(obs, rows)?,
+            ));
+        }
+        let x = self.obs_tensor(obs)?;
+        Ok((
+            self.mean(&x)?.flatten_all()?.to_vec1::<f32>()?,
+            self.value(&x)?.to_vec1::<f32>()?,
+        ))
+    }
+
+    /// How many rows of `obs_dim` a flat buffer holds (an error unless a whole number).
+    fn rows(&self, obs: &[f32]) -> Result<usize> {
+        if !obs.len().is_multiple_of(self.obs_dim) {
+            return Err(candle_core::Error::Msg(format!(
+                "{} observation values are not whole rows of {}",
+                obs.len(),
+                self.obs_dim
+            ))
+            .into());
+        }
+        Ok(obs.len() / self.obs_dim)
     }
 }
 

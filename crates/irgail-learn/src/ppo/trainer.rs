@@ -395,35 +395,36 @@ impl<E: Env> Ppo<E> {
                         .flat_map(|&i| src[i * w..(i + 1) * w].iter().copied())
                         .collect()
                 };
-                let obs = Tensor::from_vec(gather(&r.obs, od), (mb, od), &dev)?;
-                let mut a = gather(&adv, 1);
-                if cfg.norm_adv {
-                    a = normalize_advantages(&a);
-                }
                 // The actor's and the critic's losses share no parameter, so each is
                 // back-propagated on its own, on two threads where the env pool has two; the
                 // summed gradients equal those of pg_loss + vf·v_loss. The losses are fused candle
-                // ops with analytic gradients (see fused.rs).
+                // ops with analytic gradients (see fused.rs). Each half gathers its own inputs and
+                // drops its own graph, so the calling thread does as little as possible alone.
                 let (policy, opt) = (&self.policy, &self.opt);
+                let obs_batch = || Tensor::from_vec(gather(&r.obs, od), (mb, od), &dev);
                 let actor = || -> Result<_> {
+                    let mut a = gather(&adv, 1);
+                    if cfg.norm_adv {
+                        a = normalize_advantages(&a);
+                    }
                     let (pg_loss, diag) = fused::policy_loss(
-                        &policy.mean(&obs)?,
+                        &policy.mean(&obs_batch()?)?,
                         policy.log_std(),
                         fused::PolicyLoss {
                             actions: gather(&r.actions, ad),
                             old_log_probs: gather(&r.log_probs, 1),
-                            advantages: a.clone(),
+                            advantages: a,
                             clip: cfg.clip_coef,
                             ent_coef: cfg.ent_coef,
                             diagnostics: Default::default(),
                         },
                     )?;
                     let grads = opt.read_grads(&pg_loss.backward()?)?;
-                    Ok((pg_loss, diag, grads))
+                    Ok((pg_loss.to_scalar::<f32>()?, diag, grads))
                 };
                 let critic = || -> Result<_> {
                     let v_loss = fused::value_loss(
-                        &policy.value(&obs)?,
+                        &policy.value(&obs_batch()?)?,
                         fused::ValueLoss {
                             old_values: gather(&r.values, 1),
                             returns: gather(&returns, 1),
@@ -432,14 +433,18 @@ impl<E: Env> Ppo<E> {
                     )?;
                     let scaled = (&v_loss * cfg.vf_coef)?;
                     let grads = opt.read_grads(&scaled.backward()?)?;
-                    Ok((v_loss, scaled, grads))
+                    Ok((
+                        v_loss.to_scalar::<f32>()?,
+                        scaled.to_scalar::<f32>()?,
+                        grads,
+                    ))
                 };
                 // The critic on the pool's worker, the actor on this thread.
                 let pool = self.venv.pool().or(self.update_pool.as_ref());
                 let (critic, actor) = irgail_core::fork_join::both(pool, critic, actor);
                 let ((pg_loss, diag, actor_grads), (v_loss, scaled_v, critic_grads)) =
                     (actor?, critic?);
-                let loss_value = pg_loss.to_scalar::<f32>()? + scaled_v.to_scalar::<f32>()?;
+                let loss_value = pg_loss + scaled_v;
                 if !loss_value.is_finite() {
                     return Err(LearnError::Diverged {
                         update: self.state.update + 1,
@@ -459,7 +464,7 @@ impl<E: Env> Ppo<E> {
                 norms += norm;
                 n_steps += 1.0;
                 stats.policy_loss = d.pg_loss;
-                stats.value_loss = v_loss.to_scalar::<f32>()? as f64;
+                stats.value_loss = v_loss as f64;
                 stats.entropy = d.entropy;
                 stats.approx_kl = kl;
                 if cfg.target_kl.is_some_and(|t| kl > t) {
