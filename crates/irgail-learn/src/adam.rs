@@ -59,11 +59,11 @@ impl Adam {
 
     /// Each variable's gradient: the sum of its gradients in `stores` (none if in none).
     pub(crate) fn grads(&self, stores: &[&GradStore]) -> Result<Vec<Option<Vec<f32>>>> {
-        let parts = stores
-            .iter()
-            .map(|s| self.read_grads(s))
-            .collect::<Result<Vec<_>>>()?;
-        Ok(sum_parts(parts, self.vars.len()))
+        Ok(sum_parts(self.read_all(stores)?, self.vars.len()))
+    }
+
+    fn read_all(&self, stores: &[&GradStore]) -> Result<Vec<GradPart>> {
+        stores.iter().map(|s| self.read_grads(s)).collect()
     }
 
     /// The gradients in one loss's `store`, read out for [`Adam::step_parts`], together with the
@@ -101,10 +101,7 @@ impl Adam {
     /// [`Adam::step`] on the sum of several losses' gradients, each back-propagated on its own
     /// (e.g. on different threads).
     pub fn step_sum(&mut self, stores: &[&GradStore], max_norm: Option<f64>) -> Result<f64> {
-        let parts = stores
-            .iter()
-            .map(|s| self.read_grads(s))
-            .collect::<Result<Vec<_>>>()?;
+        let parts = self.read_all(stores)?;
         self.step_parts(parts, max_norm, None)
     }
 
@@ -119,6 +116,13 @@ impl Adam {
         pool: Option<&ForkJoin>,
     ) -> Result<f64> {
         let nvars = self.vars.len();
+        if let Some(p) = parts.iter().find(|p| p.grads.len() != nvars) {
+            return Err(candle_core::Error::Msg(format!(
+                "a gradient part read for {} variables was given to an optimiser of {nvars}",
+                p.grads.len()
+            ))
+            .into());
+        }
         // The norm is one sequential sum in variable order. Part 0's sum over its leading
         // variables is that sum's first stretch when no other part adds to those variables.
         let (start, mut sq) = match parts.first() {
@@ -527,5 +531,36 @@ mod tests {
         let mut opt = opt;
         let total = opt.step_parts(vec![part, part_b], None, None).unwrap();
         assert_eq!(total, 13.0);
+    }
+
+    /// Gradients read by one optimiser given to another of a different size: an error naming
+    /// both sizes, and nothing changed.
+    #[test]
+    fn parts_of_another_optimiser_are_an_error() {
+        let dev = Device::Cpu;
+        let a = Var::from_tensor(&Tensor::new(&[1.0f32], &dev).unwrap()).unwrap();
+        let b = Var::from_tensor(&Tensor::new(&[2.0f32], &dev).unwrap()).unwrap();
+        let one = Adam::new(vec![("a".into(), a.clone())], 0.1, 1e-8).unwrap();
+        let mut two = Adam::new(vec![("a".into(), a.clone()), ("b".into(), b)], 0.1, 1e-8).unwrap();
+        let part = one
+            .read_grads(
+                &(a.as_tensor() * 3.0)
+                    .unwrap()
+                    .sum_all()
+                    .unwrap()
+                    .backward()
+                    .unwrap(),
+            )
+            .unwrap();
+        let err = two
+            .step_parts(vec![part], None, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("read for 1 variables") && err.contains("of 2"),
+            "{err}"
+        );
+        assert_eq!(two.step, 0);
+        assert_eq!(a.as_tensor().to_vec1::<f32>().unwrap(), vec![1.0]);
     }
 }
