@@ -517,20 +517,17 @@ mod tests {
         let part = opt.read_grads(&l.backward().unwrap()).unwrap();
         assert_eq!((part.lead, part.lead_sq), (1, 25.0));
         // 12·b: gradient 12, not leading (a comes first).
-        let part_b = opt
-            .read_grads(
-                &(b.as_tensor() * 12.0)
-                    .unwrap()
-                    .sum_all()
-                    .unwrap()
-                    .backward()
-                    .unwrap(),
-            )
-            .unwrap();
+        let part_b = linear_part(&opt, &b, 12.0);
         assert_eq!(part_b.lead, 0);
         let mut opt = opt;
         let total = opt.step_parts(vec![part, part_b], None, None).unwrap();
         assert_eq!(total, 13.0);
+    }
+
+    /// `opt`'s reading of the gradients of k·Σx.
+    fn linear_part(opt: &Adam, x: &Var, k: f64) -> GradPart {
+        let loss = (x.as_tensor() * k).unwrap().sum_all().unwrap();
+        opt.read_grads(&loss.backward().unwrap()).unwrap()
     }
 
     /// Gradients read by one optimiser given to another of a different size: an error naming
@@ -542,16 +539,7 @@ mod tests {
         let b = Var::from_tensor(&Tensor::new(&[2.0f32], &dev).unwrap()).unwrap();
         let one = Adam::new(vec![("a".into(), a.clone())], 0.1, 1e-8).unwrap();
         let mut two = Adam::new(vec![("a".into(), a.clone()), ("b".into(), b)], 0.1, 1e-8).unwrap();
-        let part = one
-            .read_grads(
-                &(a.as_tensor() * 3.0)
-                    .unwrap()
-                    .sum_all()
-                    .unwrap()
-                    .backward()
-                    .unwrap(),
-            )
-            .unwrap();
+        let part = linear_part(&one, &a, 3.0);
         let err = two
             .step_parts(vec![part], None, None)
             .unwrap_err()
