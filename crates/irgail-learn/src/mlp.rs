@@ -140,22 +140,8 @@ impl Mlp {
     /// rollouts (CPU f32 parameters).
     pub fn forward_slice(&self, x: &[f32], batch: usize) -> Result<Vec<f32>> {
         let mut h: Option<Vec<f32>> = None;
-        for (i, (w, b)) in self.layers.iter().enumerate() {
-            let (out, inp) = w.dims2()?;
-            let input = h.as_deref().unwrap_or(x);
-            if input.len() != batch * inp {
-                return Err(candle_core::Error::Msg(format!(
-                    "layer {i} takes {inp} inputs per row, got {} values for {batch} rows",
-                    input.len()
-                ))
-                .into());
-            }
-            let y = with_slice(w, |w| {
-                with_slice(b, |b| {
-                    crate::linear_op::forward(input, w, b, (batch, inp, out), self.layer_act(i))
-                })
-            })??;
-            h = Some(y);
+        for i in 0..self.layers.len() {
+            h = Some(self.layer_slice(i, h.as_deref().unwrap_or(x), batch)?);
         }
         Ok(h.unwrap_or_else(|| x.to_vec()))
     }
@@ -164,21 +150,8 @@ impl Mlp {
     /// layer's output for [`Mlp::backward_traced`] (CPU f32 parameters).
     pub(crate) fn forward_traced(&self, x: Vec<f32>, batch: usize) -> Result<Trace> {
         let mut outs: Vec<Vec<f32>> = Vec::with_capacity(self.layers.len());
-        for (i, (w, b)) in self.layers.iter().enumerate() {
-            let (out, inp) = w.dims2()?;
-            let h = outs.last().unwrap_or(&x);
-            if h.len() != batch * inp {
-                return Err(candle_core::Error::Msg(format!(
-                    "layer {i} takes {inp} inputs per row, got {} values for {batch} rows",
-                    h.len()
-                ))
-                .into());
-            }
-            let y = with_slice(w, |w| {
-                with_slice(b, |b| {
-                    crate::linear_op::forward(h, w, b, (batch, inp, out), self.layer_act(i))
-                })
-            })??;
+        for i in 0..self.layers.len() {
+            let y = self.layer_slice(i, outs.last().unwrap_or(&x), batch)?;
             outs.push(y);
         }
         Ok(Trace {
@@ -186,6 +159,25 @@ impl Mlp {
             input: x,
             outs,
         })
+    }
+
+    /// Layer `i` (with its activation) on a row-major `[batch, in]` slice, on the kernels of the
+    /// candle op; an error naming the sizes unless `h` holds `batch` whole rows of its input.
+    fn layer_slice(&self, i: usize, h: &[f32], batch: usize) -> Result<Vec<f32>> {
+        let (w, b) = &self.layers[i];
+        let (out, inp) = w.dims2()?;
+        if h.len() != batch * inp {
+            return Err(candle_core::Error::Msg(format!(
+                "layer {i} takes {inp} inputs per row, got {} values for {batch} rows",
+                h.len()
+            ))
+            .into());
+        }
+        Ok(with_slice(w, |w| {
+            with_slice(b, |b| {
+                crate::linear_op::forward(h, w, b, (batch, inp, out), self.layer_act(i))
+            })
+        })??)
     }
 
     /// Back-propagates `dy` (the gradient with respect to the output of `trace`'s pass),

@@ -12,7 +12,7 @@ use irgail::{
 use irgail_robots::{Family, ObsMode, RobotConfig};
 
 /// mimalloc instead of glibc's allocator: candle allocates a fresh buffer for every tensor op, and
-/// the env and update threads free each other's buffers (docs/benchmarks.md, "PPO's allocator").
+/// the env and update threads free each other's buffers (docs/benchmarks.md, "PPO's update on both threads, and the physics floor").
 #[global_allocator]
 static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
