@@ -193,6 +193,56 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
         msg.contains("job 'collect' waits for 4 unfinished job(s): expert_0, expert_1"),
         "{msg}"
     );
+
+    // Extended by a method: only its runs are new, the table holds all three methods, and the
+    // earlier runs' records are unchanged. Dropping a method is refused and changes nothing.
+    let before = results(&par);
+    let more = |variants: &str| {
+        irgail()
+            .args(["experiment", "--budget", "smoke", "--seeds", "1"])
+            .args(["--variants", variants, "--quiet", "--jobs", "2", "--out"])
+            .arg(&par)
+            .output()
+            .unwrap()
+    };
+    let extended = more("gail,tpil,irgail");
+    ok(&extended);
+    assert!(
+        String::from_utf8_lossy(&extended.stderr)
+            .contains("methods gail,irgail -> gail,tpil,irgail"),
+        "{}",
+        String::from_utf8_lossy(&extended.stderr)
+    );
+    assert_eq!(mtime(&kept), kept_time, "a finished job was redone");
+    let after = results(&par);
+    let runs = |v: &Value, variant: &str| -> Vec<Value> {
+        v["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["variant"] == variant)
+            .cloned()
+            .collect()
+    };
+    assert_eq!(runs(&after, "tpil").len(), 2, "{after}");
+    for v in ["gail", "irgail"] {
+        assert_eq!(runs(&after, v), runs(&before, v));
+    }
+    assert!(std::fs::read_to_string(par.join("table.md"))
+        .unwrap()
+        .contains("TPIL"));
+    let setup = std::fs::read_to_string(par.join("experiment.json")).unwrap();
+    let dropped = more("gail,tpil");
+    assert!(!dropped.status.success());
+    let msg = String::from_utf8_lossy(&dropped.stderr);
+    assert!(
+        msg.contains("would drop irgail") && msg.contains("holds gail,tpil,irgail"),
+        "{msg}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(par.join("experiment.json")).unwrap(),
+        setup
+    );
     for d in [seq, par, fresh] {
         let _ = std::fs::remove_dir_all(d);
     }

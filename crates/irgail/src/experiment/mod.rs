@@ -340,16 +340,26 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
 }
 
 /// The experiment's folder and setup: `experiment.json` written, or checked against the options
-/// when it exists.
+/// when it exists. An existing experiment may be extended by more methods (`--variants` naming
+/// a superset of the folder's) and more seeds: every finished job is kept, the new ones run,
+/// and the table is rebuilt. Without `--variants` the folder's methods are resumed.
 pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
     let out = args.out.clone().unwrap_or_else(|| default_out(args));
-    let s = setup(args)?;
+    let mut s = setup(args)?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let setup_path = out.join("experiment.json");
     if let Ok(text) = std::fs::read_to_string(&setup_path) {
         let saved: Setup = serde_json::from_str(&text)
             .with_context(|| format!("{} is not an experiment setup", setup_path.display()))?;
-        if saved != s {
+        if args.variants.is_empty() {
+            s.variants = saved.variants.clone();
+        }
+        let same_but_size = Setup {
+            variants: saved.variants.clone(),
+            seeds: saved.seeds,
+            ..s.clone()
+        } == saved;
+        if !same_but_size {
             bail!(
                 "{} holds a different experiment ({} {} budget {} with {} seeds, protocol {}, --set {:?}; differs in: {}); use another --out or the same options",
                 out.display(),
@@ -361,6 +371,46 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
                 saved.sets,
                 differing_fields(&saved, &s).join(", ")
             );
+        }
+        let keys = |v: &[Variant]| v.iter().map(|v| v.key()).collect::<Vec<_>>().join(",");
+        if let Some(v) = saved.variants.iter().find(|v| !s.variants.contains(v)) {
+            bail!(
+                "--variants {} would drop {} from {}, which holds {}: --variants may add methods to an experiment, not remove them (leave it out to resume the folder's)",
+                keys(&s.variants),
+                v.key(),
+                out.display(),
+                keys(&saved.variants)
+            );
+        }
+        if s.seeds < saved.seeds {
+            bail!(
+                "--seeds {} would drop seeds from {}, which holds {} seeds: --seeds may add seeds to an experiment, not remove them",
+                s.seeds,
+                out.display(),
+                saved.seeds
+            );
+        }
+        if s != saved {
+            eprintln!(
+                "extending {}: methods {} -> {}, seeds {} -> {}; finished jobs are kept, the table is rebuilt",
+                out.display(),
+                keys(&saved.variants),
+                keys(&s.variants),
+                saved.seeds,
+                s.seeds
+            );
+            // The results job's outputs are its completion marker: remove them so that it runs
+            // again once the new jobs are done (table.md first, as it is written last).
+            for f in ["table.md", "results.json"] {
+                match std::fs::remove_file(out.join(f)) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(e)
+                            .with_context(|| format!("cannot remove {f} in {}", out.display()))
+                    }
+                    _ => {}
+                }
+            }
+            write_json(&setup_path, &s)?;
         }
     } else {
         write_json(&setup_path, &s)?;
