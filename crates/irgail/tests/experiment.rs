@@ -54,6 +54,35 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     ];
     let before: Vec<SystemTime> = kept.iter().map(|p| mtime(p)).collect();
 
+    // --status shows how far the killed run got (the last step its log holds) and the share of
+    // the whole experiment's work done.
+    let status = |out: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_irgail"))
+            .args(["experiment", "--status", "--out"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let log = std::fs::read_to_string(victim.join("progress.csv")).unwrap();
+    let logged = log.lines().last().unwrap().split(',').nth(1).unwrap();
+    let text = status(&out);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("imitate_int_0_tpil_seed_1"))
+        .unwrap();
+    assert!(
+        line.ends_with(&format!(": {logged} of 30000 steps")),
+        "{line}"
+    );
+    let share = |text: &str| -> f64 {
+        let work = text.lines().find(|l| l.starts_with("work")).unwrap();
+        let pct = work.split('(').nth(1).unwrap().split(' ').next().unwrap();
+        pct.parse().unwrap()
+    };
+    assert!(share(&text) > 0.0 && share(&text) < 100.0, "{text}");
+
     // Second session, with progress bars (stage bars inside the overall one): completes.
     let o = experiment(&out, false).output().unwrap();
     let stdout = String::from_utf8_lossy(&o.stdout);
@@ -65,6 +94,7 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     for (p, t) in kept.iter().zip(&before) {
         assert_eq!(mtime(p), *t, "{} was redone", p.display());
     }
+    assert_eq!(share(&status(&out)), 100.0);
     // The interrupted run resumed: its log has every update exactly once, in order.
     let log = std::fs::read_to_string(victim.join("progress.csv")).unwrap();
     let updates: Vec<usize> = log

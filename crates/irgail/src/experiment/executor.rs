@@ -154,6 +154,8 @@ pub fn print_status(out: &Path) -> Result<()> {
     let all = jobs::jobs(out, &s);
     println!("{:<44} {:<10} state", "job", "stage");
     let mut counts: Vec<(Stage, [usize; 4])> = Stage::ALL.iter().map(|&st| (st, [0; 4])).collect();
+    // Environment steps (the jobs' estimated costs): done, in all.
+    let mut work = [0u64; 2];
     for j in &all {
         let st = state(out, j);
         let (k, text) = match &st {
@@ -165,8 +167,23 @@ pub fn print_status(out: &Path) -> Result<()> {
                     log_path(out, &j.id).display()
                 ),
             ),
-            State::Started => (2, "started (running, or killed with its executor)".into()),
+            State::Started => (
+                2,
+                match steps_logged(j) {
+                    Some(n) if j.cost_steps > 0 => format!(
+                        "started (running, or killed with its executor): {n} of {} steps",
+                        j.cost_steps
+                    ),
+                    _ => "started (running, or killed with its executor)".into(),
+                },
+            ),
             State::Pending => (3, "pending".into()),
+        };
+        work[1] += j.cost_steps;
+        work[0] += match st {
+            State::Done => j.cost_steps,
+            State::Started => steps_logged(j).unwrap_or(0).min(j.cost_steps),
+            _ => 0,
         };
         if let Some(c) = counts.iter_mut().find(|(stage, _)| *stage == j.stage) {
             c.1[k] += 1;
@@ -180,7 +197,37 @@ pub fn print_status(out: &Path) -> Result<()> {
             stage.key()
         );
     }
+    println!(
+        "work       {} of {} environment steps done ({:.1} %; jobs' estimated costs)",
+        work[0],
+        work[1],
+        100.0 * work[0] as f64 / work[1].max(1) as f64
+    );
     Ok(())
+}
+
+/// The environment steps a started job has logged so far: the last `global_step` of the
+/// `progress.csv` in its output folder, summed over `try_<k>/` folders (best-of-K experts).
+fn steps_logged(job: &Job) -> Option<u64> {
+    fn last_step(csv: &Path) -> Option<u64> {
+        let text = std::fs::read_to_string(csv).ok()?;
+        let mut lines = text.lines();
+        let col = lines.next()?.split(',').position(|h| h == "global_step")?;
+        let last = lines.rev().find(|l| !l.trim().is_empty())?;
+        last.split(',').nth(col)?.trim().parse().ok()
+    }
+    let dir = job.outputs.first()?;
+    let mut files = vec![dir.join("progress.csv")];
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        files.extend(
+            entries
+                .flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with("try_"))
+                .map(|e| e.path().join("progress.csv")),
+        );
+    }
+    let steps: Vec<u64> = files.iter().filter_map(|f| last_step(f)).collect();
+    (!steps.is_empty()).then(|| steps.iter().sum())
 }
 
 fn job_command(exe: &Path, out: &Path, id: &str) -> Command {
