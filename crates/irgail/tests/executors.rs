@@ -97,8 +97,24 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
     assert_eq!(jobs.len(), 4 + 2 + 1 + 1 + 1 + 4 + 1, "{ids:?}");
     assert!(!par.join("experts").exists(), "--plan runs nothing");
 
-    ok(&experiment(&par, &["--jobs", "2"]));
+    let o = experiment(&par, &["--jobs", "2"]);
+    ok(&o);
     assert_eq!(results(&par), results(&seq), "--jobs 2 changed the results");
+    // --quiet: one line per job that ended, the last one counting all of them.
+    let log = String::from_utf8_lossy(&o.stderr);
+    let ended: Vec<&str> = log.lines().filter(|l| l.contains(" done ")).collect();
+    assert_eq!(ended.len(), ids.len(), "{log}");
+    assert!(
+        ended.iter().any(|l| l.contains("done collect in ")),
+        "{log}"
+    );
+    assert!(
+        ended
+            .last()
+            .unwrap()
+            .ends_with(&format!("({n}/{n} jobs done)", n = ids.len())),
+        "{log}"
+    );
     // The sequential run's jobs are visible to --status too.
     let status = irgail()
         .args(["experiment", "--status", "--out"])

@@ -273,12 +273,18 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
         done.insert(j.id.clone());
         bar.inc(j.cost_steps.max(1));
     }
-    let mut running: Vec<(usize, Child)> = Vec::new();
+    // With --quiet (no bars, e.g. a background run into a log), one line per job that ends.
+    let say = |line: String| {
+        if quiet {
+            eprintln!("{} {line}", utc_clock());
+        }
+    };
+    let mut running: Vec<(usize, Child, Instant)> = Vec::new();
     let mut failed: Vec<String> = Vec::new();
     loop {
         let mut i = 0;
         while i < running.len() {
-            let (k, child) = &mut running[i];
+            let (k, child, since) = &mut running[i];
             match child.try_wait()? {
                 None => i += 1,
                 Some(status) => {
@@ -287,14 +293,25 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
                         .code()
                         .map_or_else(|| "killed by a signal".to_string(), |c| c.to_string());
                     std::fs::write(exit_path(out, &job.id), &code)?;
+                    let secs = since.elapsed().as_secs_f64();
                     if status.success() && job.is_done() {
                         done.insert(job.id.clone());
                         bar.inc(job.cost_steps.max(1));
+                        say(format!(
+                            "done {} in {secs:.0} s ({}/{} jobs done)",
+                            job.id,
+                            done.len(),
+                            all.len()
+                        ));
                     } else {
                         failed.push(format!(
                             "{} (exit {code}; log {})",
                             job.id,
                             log_path(out, &job.id).display()
+                        ));
+                        say(format!(
+                            "FAILED {} after {secs:.0} s",
+                            failed.last().unwrap()
                         ));
                     }
                     running.swap_remove(i);
@@ -306,7 +323,7 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
                 if running.len() >= n {
                     break;
                 }
-                let busy = running.iter().any(|(r, _)| *r == k);
+                let busy = running.iter().any(|(r, _, _)| *r == k);
                 if busy || done.contains(&j.id) || !j.deps.iter().all(|d| done.contains(d)) {
                     continue;
                 }
@@ -317,9 +334,12 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
                     .stderr(Stdio::from(log))
                     .spawn()
                     .with_context(|| format!("cannot start job {}", j.id))?;
-                running.push((k, child));
+                running.push((k, child, Instant::now()));
             }
-            let names: Vec<&str> = running.iter().map(|(k, _)| all[*k].id.as_str()).collect();
+            let names: Vec<&str> = running
+                .iter()
+                .map(|(k, _, _)| all[*k].id.as_str())
+                .collect();
             bar.set_message(format!(
                 "{}/{} jobs done; running {}",
                 done.len(),
@@ -348,6 +368,19 @@ pub fn run_parallel(out: &Path, s: &Setup, n: usize, quiet: bool) -> Result<Resu
         );
     }
     finish(out, started, ran_any)
+}
+
+/// The time of day in UTC, `HH:MM:SS` (for log lines).
+fn utc_clock() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    format!(
+        "{:02}:{:02}:{:02}",
+        secs / 3600 % 24,
+        secs / 60 % 60,
+        secs % 60
+    )
 }
 
 /// The results after a run: `results.json` with this session's wall time if it ran any job,
