@@ -5,7 +5,7 @@ folders (runs/<mode>_<t>/<variant>/seed_<s>/) or their compact copies (curves/..
 
     scripts/matched_returns.py docs/results/walker2d_angle_small runs/table/walker2d_angle_small_imit1m
 
-Per (mode, method): mean ± std over the matched runs of the deterministic evaluation return and
+Per (mode, method): mean ± std (population, as `irgail table`) over the matched runs of the deterministic evaluation return and
 episode length, the paper's pooled score (R − R_random) / (R_expert − R_random) from each
 folder's reference.json, and the training return (mean of the logged episode returns of the last 5 rows
 before the point; compact copies keep every 4th row) at 50 %, 75 % and 100 % of each run.
@@ -49,7 +49,7 @@ def spread(xs, digits=0):
     xs = [x for x in xs if x is not None]
     if not xs:
         return "-"
-    sd = st.stdev(xs) if len(xs) > 1 else 0.0
+    sd = st.pstdev(xs)
     return f"{st.mean(xs):.{digits}f} ± {sd:.{digits}f}"
 
 

@@ -259,6 +259,36 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
         std::fs::read_to_string(par.join("experiment.json")).unwrap(),
         setup
     );
+    // Extended by a seed (planned only): the seed-1 jobs stay done, seed 2's representation and
+    // runs and the table are pending; fewer seeds than the folder holds are refused.
+    let plan2 = irgail()
+        .args(["experiment", "--budget", "smoke", "--seeds", "2"])
+        .args(["--variants", "gail,tpil,irgail", "--plan", "--out"])
+        .arg(&par)
+        .output()
+        .unwrap();
+    ok(&plan2);
+    let status = irgail()
+        .args(["experiment", "--status", "--out"])
+        .arg(&par)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&status.stdout);
+    for summary in [
+        "repr       1 done, 0 failed, 0 started, 1 pending",
+        "imitate    6 done, 0 failed, 0 started, 6 pending",
+        "results    0 done, 0 failed, 0 started, 1 pending",
+    ] {
+        assert!(text.contains(summary), "{text}");
+    }
+    assert_eq!(mtime(&kept), kept_time);
+    let fewer = more("gail,tpil,irgail");
+    assert!(!fewer.status.success());
+    let msg = String::from_utf8_lossy(&fewer.stderr);
+    assert!(
+        msg.contains("--seeds 1 would drop seeds") && msg.contains("holds 2 seeds"),
+        "{msg}"
+    );
     for d in [seq, par, fresh] {
         let _ = std::fs::remove_dir_all(d);
     }

@@ -158,6 +158,9 @@ pub fn print_status(out: &Path) -> Result<()> {
     let mut work = [0u64; 2];
     for j in &all {
         let st = state(out, j);
+        let logged = matches!(st, State::Started)
+            .then(|| steps_logged(j))
+            .flatten();
         let (k, text) = match &st {
             State::Done => (0, "done".to_string()),
             State::Failed(code) => (
@@ -169,7 +172,7 @@ pub fn print_status(out: &Path) -> Result<()> {
             ),
             State::Started => (
                 2,
-                match steps_logged(j) {
+                match logged {
                     Some(n) if j.cost_steps > 0 => format!(
                         "started (running, or killed with its executor): {n} of {} steps",
                         j.cost_steps
@@ -182,8 +185,7 @@ pub fn print_status(out: &Path) -> Result<()> {
         work[1] += j.cost_steps;
         work[0] += match st {
             State::Done => j.cost_steps,
-            State::Started => steps_logged(j).unwrap_or(0).min(j.cost_steps),
-            _ => 0,
+            _ => logged.unwrap_or(0).min(j.cost_steps),
         };
         if let Some(c) = counts.iter_mut().find(|(stage, _)| *stage == j.stage) {
             c.1[k] += 1;
