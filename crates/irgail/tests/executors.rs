@@ -57,6 +57,17 @@ fn results(out: &Path) -> Value {
     v
 }
 
+/// `irgail experiment --status` of `out`: its printout (the command must succeed).
+fn status(out: &Path) -> String {
+    let o = irgail()
+        .args(["experiment", "--status", "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    ok(&o);
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 fn mtime(p: &Path) -> SystemTime {
     std::fs::metadata(p).unwrap().modified().unwrap()
 }
@@ -116,13 +127,7 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
         "{log}"
     );
     // The sequential run's jobs are visible to --status too.
-    let status = irgail()
-        .args(["experiment", "--status", "--out"])
-        .arg(&seq)
-        .output()
-        .unwrap();
-    ok(&status);
-    let text = String::from_utf8_lossy(&status.stdout);
+    let text = status(&seq);
     for stage in [
         "experts",
         "collect",
@@ -144,13 +149,7 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
         std::fs::read_to_string(seq.join("jobs/collect.exit")).unwrap(),
         "0"
     );
-    let status = irgail()
-        .args(["experiment", "--status", "--out"])
-        .arg(&par)
-        .output()
-        .unwrap();
-    ok(&status);
-    let text = String::from_utf8_lossy(&status.stdout);
+    let text = status(&par);
     assert!(
         text.contains("imitate    4 done, 0 failed, 0 started, 0 pending"),
         "{text}"
@@ -167,12 +166,7 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
     assert!(!failed.status.success());
     let err = String::from_utf8_lossy(&failed.stderr);
     assert!(err.contains("imitate_ext_0_gail_seed_1 (exit"), "{err}");
-    let status = irgail()
-        .args(["experiment", "--status", "--out"])
-        .arg(&par)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&status.stdout);
+    let text = status(&par);
     let line = text
         .lines()
         .find(|l| l.starts_with("imitate_ext_0_gail_seed_1"))
@@ -213,15 +207,24 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
     // Extended by a method: only its runs are new, the table holds all three methods, and the
     // earlier runs' records are unchanged. Dropping a method is refused and changes nothing.
     let before = results(&par);
-    let more = |variants: &str| {
+    let more = |variants: &str, seeds: &str, extra: &[&str]| {
         irgail()
-            .args(["experiment", "--budget", "smoke", "--seeds", "1"])
-            .args(["--variants", variants, "--quiet", "--jobs", "2", "--out"])
+            .args(["experiment", "--budget", "smoke", "--seeds", seeds])
+            .args(["--variants", variants, "--quiet", "--out"])
             .arg(&par)
+            .args(extra)
             .output()
             .unwrap()
     };
-    let extended = more("gail,tpil,irgail");
+    // A refused extension: it fails naming every one of `needles`.
+    let refused = |o: std::process::Output, needles: &[&str]| {
+        let msg = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{msg}");
+        for n in needles {
+            assert!(msg.contains(n), "{msg}");
+        }
+    };
+    let extended = more("gail,tpil,irgail", "1", &["--jobs", "2"]);
     ok(&extended);
     assert!(
         String::from_utf8_lossy(&extended.stderr)
@@ -248,12 +251,9 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
         .unwrap()
         .contains("TPIL"));
     let setup = std::fs::read_to_string(par.join("experiment.json")).unwrap();
-    let dropped = more("gail,tpil");
-    assert!(!dropped.status.success());
-    let msg = String::from_utf8_lossy(&dropped.stderr);
-    assert!(
-        msg.contains("would drop irgail") && msg.contains("holds gail,tpil,irgail"),
-        "{msg}"
+    refused(
+        more("gail,tpil", "1", &[]),
+        &["would drop irgail", "holds gail,tpil,irgail"],
     );
     assert_eq!(
         std::fs::read_to_string(par.join("experiment.json")).unwrap(),
@@ -261,19 +261,8 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
     );
     // Extended by a seed (planned only): the seed-1 jobs stay done, seed 2's representation and
     // runs and the table are pending; fewer seeds than the folder holds are refused.
-    let plan2 = irgail()
-        .args(["experiment", "--budget", "smoke", "--seeds", "2"])
-        .args(["--variants", "gail,tpil,irgail", "--plan", "--out"])
-        .arg(&par)
-        .output()
-        .unwrap();
-    ok(&plan2);
-    let status = irgail()
-        .args(["experiment", "--status", "--out"])
-        .arg(&par)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&status.stdout);
+    ok(&more("gail,tpil,irgail", "2", &["--plan"]));
+    let text = status(&par);
     for summary in [
         "repr       1 done, 0 failed, 0 started, 1 pending",
         "imitate    6 done, 0 failed, 0 started, 6 pending",
@@ -282,12 +271,9 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
         assert!(text.contains(summary), "{text}");
     }
     assert_eq!(mtime(&kept), kept_time);
-    let fewer = more("gail,tpil,irgail");
-    assert!(!fewer.status.success());
-    let msg = String::from_utf8_lossy(&fewer.stderr);
-    assert!(
-        msg.contains("--seeds 1 would drop seeds") && msg.contains("holds 2 seeds"),
-        "{msg}"
+    refused(
+        more("gail,tpil,irgail", "1", &[]),
+        &["--seeds 1 would drop seeds", "holds 2 seeds"],
     );
     for d in [seq, par, fresh] {
         let _ = std::fs::remove_dir_all(d);
