@@ -33,7 +33,12 @@ fn leading_columns(m: &[f32], batch: usize, cols: usize) -> Vec<f32> {
 
 /// ½‖p − q‖² summed over columns and averaged over `batch` rows, and `weight` times its
 /// gradient with respect to p, (p − q)·weight/B.
-fn half_squared_error(p: &[f32], q: &[f32], batch: usize, weight: f32) -> (f64, Vec<f32>) {
+pub(super) fn half_squared_error(
+    p: &[f32],
+    q: &[f32],
+    batch: usize,
+    weight: f32,
+) -> (f64, Vec<f32>) {
     let k = weight / batch as f32;
     let mut sum = 0.0f64;
     let grad = p

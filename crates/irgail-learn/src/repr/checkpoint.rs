@@ -6,8 +6,9 @@ use crate::{LearnError, Result};
 use candle_core::Tensor;
 
 impl ReprTrainer {
-    /// All tensors of a checkpoint: networks (`model.*`, `mine_s.*`, `mine_a.*`) and the three
-    /// optimisers' moments (`opt.*`, `opt_ts.*`, `opt_ta.*`).
+    /// All tensors of a checkpoint: networks (`model.*`, `mine_s.*`, `mine_a.*`, and with the
+    /// adversarial probes `adv_s.*`, `adv_a.*`) and the optimisers' moments (`opt.*`, `opt_ts.*`,
+    /// `opt_ta.*`, `opt_adv_s.*`, `opt_adv_a.*`).
     pub fn tensors(&self) -> Result<Vec<(String, Tensor)>> {
         let mut out = Vec::new();
         for (prefix, vars) in [
@@ -30,6 +31,13 @@ impl ReprTrainer {
                     .map(|(k, t)| (format!("{prefix}.{k}"), t)),
             );
         }
+        for (prefix, adv) in self.adversaries() {
+            for (k, v) in named_vars(&adv.vars) {
+                out.push((format!("{prefix}.{k}"), v.as_tensor().clone()));
+            }
+            let state = adv.opt.state()?.into_iter();
+            out.extend(state.map(|(k, t)| (format!("opt_{prefix}.{k}"), t)));
+        }
         Ok(out)
     }
 
@@ -42,6 +50,7 @@ impl ReprTrainer {
             "step": self.step,
             "adam_steps": [self.opt.step, self.opt_ts.step, self.opt_ta.step],
             "mine_ma": [self.mine_s.moving_average(), self.mine_a.moving_average()],
+            "adversary_adam_steps": self.adversaries().map(|(_, a)| a.opt.step).collect::<Vec<_>>(),
             "rng": self.rng,
         })
     }
@@ -77,6 +86,28 @@ impl ReprTrainer {
             opt.restore(step, |k| tensors.get(&format!("{prefix}.{k}")).cloned())
                 .map_err(bad)?;
         }
+        let adv_steps: Vec<usize> = match state.get("adversary_adam_steps") {
+            Some(v) => serde_json::from_value(v.clone())
+                .map_err(|e| bad(format!("adversary_adam_steps: {e}")))?,
+            None => Vec::new(),
+        };
+        let with = self.adversaries().count();
+        if adv_steps.len() != with {
+            return Err(bad(format!(
+                "{} adversarial probe(s) in the checkpoint, {with} in these settings",
+                adv_steps.len()
+            )));
+        }
+        for ((prefix, adv), step) in [("adv_s", &mut self.adv_s), ("adv_a", &mut self.adv_a)]
+            .into_iter()
+            .filter_map(|(p, a)| a.as_mut().map(|a| (p, a)))
+            .zip(adv_steps)
+        {
+            crate::checkpoint::load_into(&adv.vars, &format!("{prefix}."), tensors).map_err(bad)?;
+            adv.opt
+                .restore(step, |k| tensors.get(&format!("opt_{prefix}.{k}")).cloned())
+                .map_err(bad)?;
+        }
         let ma: Vec<Option<f64>> = serde_json::from_value(state["mine_ma"].clone())
             .map_err(|e| bad(format!("mine_ma: {e}")))?;
         self.mine_s
@@ -88,5 +119,14 @@ impl ReprTrainer {
             .as_u64()
             .ok_or_else(|| bad("no step".into()))? as usize;
         Ok(())
+    }
+}
+
+impl ReprTrainer {
+    /// The adversarial probes that exist, with their checkpoint prefixes.
+    fn adversaries(&self) -> impl Iterator<Item = (&'static str, &super::adversary::Adversary)> {
+        [("adv_s", &self.adv_s), ("adv_a", &self.adv_a)]
+            .into_iter()
+            .filter_map(|(p, a)| a.as_ref().map(|a| (p, a)))
     }
 }

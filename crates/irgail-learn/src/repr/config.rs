@@ -68,6 +68,19 @@ pub struct ReprConfig {
     /// What of the posterior MINE measures. Missing in a checkpoint: `sample`.
     #[serde(default = "MineInput::paper")]
     pub mine_input: MineInput,
+    /// λ_adv, weight of the adversarial c-probe on the posterior means (`repr::adversary`; a
+    /// labelled deviation, not in the paper). 0 (the default, and what a checkpoint without it
+    /// means) turns it off: no probe is built and nothing else changes.
+    #[serde(default)]
+    pub c_adversary: f64,
+    /// Hidden sizes of the adversarial probe, ReLU (choice: 64-64, the invariance report's
+    /// probe's shape).
+    #[serde(default = "adversary_hidden")]
+    pub adversary_hidden: Vec<usize>,
+}
+
+fn adversary_hidden() -> Vec<usize> {
+    vec![64, 64]
 }
 
 /// How the configuration c is scaled for the networks.
@@ -150,6 +163,8 @@ impl Default for ReprConfig {
             c_scaling: CScaling::Batch,
             mine_rows: MineRows::All,
             mine_input: MineInput::Sample,
+            c_adversary: 0.0,
+            adversary_hidden: adversary_hidden(),
         }
     }
 }
@@ -178,6 +193,7 @@ impl ReprConfig {
             ("lambda_kl", self.lambda_kl),
             ("lambda_recon", self.lambda_recon),
             ("dyn_weight_decay", self.dyn_weight_decay),
+            ("c_adversary", self.c_adversary),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(LearnError::config(f, v, "must be ≥ 0"));

@@ -1,5 +1,6 @@
 //! The main step as one candle graph (any device): the reference the hand-computed step is
 //! tested against.
+use super::adversary::Adversary;
 use super::config::MineInput;
 use super::data::Rows;
 use super::train::ReprTrainer;
@@ -57,6 +58,14 @@ impl ReprTrainer {
         let mi_s = self
             .mine_s
             .eval(&mi_input(&z_s, &g.mean)?, &c_mi, &mut rng, false)?;
+        // The adversarial probes' confusion terms on the means' MINE rows (0 when off).
+        let confusion = |adv: &Option<Adversary>, mean: &Tensor| -> Result<Tensor> {
+            match adv {
+                Some(adv) => adv.confusion(&mi_rows(mean)?, &c_mi),
+                None => Ok(Tensor::zeros((), candle_core::DType::F32, &dev)?),
+            }
+        };
+        let adv_s = confusion(&self.adv_s, &g.mean)?;
         let mut rng = Pcg32::seed_from_u64(seeds[1]);
         let z_s2 = m.encode_state(&s2, &c)?.sample(&mut rng)?;
         let rec_s2 = sq(&m.decode_state(&z_s2, &c)?, &s2)?;
@@ -68,12 +77,14 @@ impl ReprTrainer {
         let mi_a = self
             .mine_a
             .eval(&mi_input(&z_a, &g.mean)?, &c_mi, &mut rng, false)?;
+        let adv_a = confusion(&self.adv_a, &g.mean)?;
         let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
         let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
             + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?
                 + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?)?;
         let total = ((total + (&dynamics * cfg.lambda_dyn)?)?
             + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
+        let total = (total + ((adv_s + adv_a)? * cfg.c_adversary)?)?;
         let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
         let value = scalar(&total)?;
         self.check_finite(value)?;

@@ -1,5 +1,6 @@
 //! The main step computed by hand on the CPU (three branches that share nothing, and the
 //! coupling term), on two threads when the trainer has two.
+use super::adversary::Adversary;
 use super::by_hand::{reconstruction, Codes, Coupling, Posterior};
 use super::config::MineInput;
 use super::data::{gather, Rows};
@@ -35,15 +36,21 @@ impl ReprTrainer {
         let m = &self.model;
         let l_rec = cfg.lambda_recon;
         let positions = self.mine_positions(cfg.batch_per_robot);
-        let reg = |mine| Regularisers {
+        let reg = |mine, adversary| Regularisers {
             mine,
+            adversary,
             lambda_kl: cfg.lambda_kl,
             lambda_mi: cfg.lambda_disent,
             mi_gradient: cfg.mi_gradient,
             on_means: cfg.mine_input == MineInput::Mean,
             rows: positions.as_deref(),
         };
-        let (reg_s, reg_a) = (reg(&mut self.mine_s), reg(&mut self.mine_a));
+        let l_adv = cfg.c_adversary;
+        let (adv_s, adv_a) = (
+            self.adv_s.as_ref().map(|a| (a, l_adv)),
+            self.adv_a.as_ref().map(|a| (a, l_adv)),
+        );
+        let (reg_s, reg_a) = (reg(&mut self.mine_s, adv_s), reg(&mut self.mine_a, adv_a));
         let (st, act) = (
             (&m.enc_s, &m.dec_s, cfg.z_state),
             (&m.enc_a, &m.dec_a, cfg.z_action),
@@ -123,6 +130,8 @@ struct HandBranch {
 /// gradient reaches the code.
 struct Regularisers<'a> {
     mine: &'a mut Mine,
+    /// The adversarial c-probe on the means and its weight λ_adv (`None`: off).
+    adversary: Option<(&'a Adversary, f64)>,
     lambda_kl: f64,
     lambda_mi: f64,
     mi_gradient: bool,
@@ -154,32 +163,34 @@ impl HandBranch {
             let kl = post.kl();
             // MINE's input: the sample (borrowed) or the means, on every row or on `r.rows`
             // (copied out only then): the default costs no copy on this per-step path.
-            let means = r.on_means.then(|| post.means());
-            let code = means.as_deref().unwrap_or(&post.z);
-            let picked = r
-                .rows
-                .map(|p| (gather(code, dim, p), gather(c, c.len() / b, p)));
-            let (zm, cm) = picked.as_ref().map_or((code, c), |(z, c)| (&z[..], &c[..]));
-            let mi = r
-                .mine
-                .descent_terms(zm, cm, zm.len() / dim, &mut rng, r.mi_gradient)?;
+            let means = (r.on_means || r.adversary.is_some()).then(|| post.means());
+            let code = match &means {
+                Some(m) if r.on_means => m,
+                _ => &post.z,
+            };
+            let pick = |v: &[f32]| r.rows.map(|p| gather(v, v.len() / b, p));
+            let (picked, c_picked) = (pick(code), pick(c));
+            let (zm, cm) = (
+                picked.as_deref().unwrap_or(code),
+                c_picked.as_deref().unwrap_or(c),
+            );
+            let n = zm.len() / dim;
+            let mi = r.mine.descent_terms(zm, cm, n, &mut rng, r.mi_gradient)?;
             if let Some(d) = &mi.dz {
-                let l = r.lambda_mi as f32;
                 let target = if r.on_means {
-                    dmu.insert(vec![0.0f32; b * dim])
+                    dmu.get_or_insert_with(|| vec![0.0f32; b * dim])
                 } else {
                     &mut dz
                 };
-                let add =
-                    |t: &mut [f32], d: &[f32]| t.iter_mut().zip(d).for_each(|(g, d)| *g += l * d);
-                match r.rows {
-                    None => add(target, d),
-                    Some(p) => {
-                        for (&i, d) in p.iter().zip(d.chunks(dim)) {
-                            add(&mut target[i * dim..(i + 1) * dim], d);
-                        }
-                    }
-                }
+                scatter_add(target, d, r.rows, dim, r.lambda_mi as f32);
+            }
+            if let (Some((adv, weight)), Some(mu)) = (r.adversary, &means) {
+                let picked = pick(mu);
+                let mu = picked.as_deref().unwrap_or(mu);
+                let (v, d) = adv.confusion_terms(mu, cm, n, weight as f32)?;
+                let target = dmu.get_or_insert_with(|| vec![0.0f32; b * dim]);
+                scatter_add(target, &d, r.rows, dim, 1.0);
+                value += weight * v;
             }
             value += r.lambda_kl * kl + r.lambda_mi * mi.surrogate;
             kl_weight = r.lambda_kl as f32;
@@ -213,5 +224,18 @@ impl HandBranch {
     fn regularisers(&self) -> (f64, &MineTerms) {
         let (kl, mi) = self.reg.as_ref().expect("a branch with KL and MINE terms");
         (*kl, mi)
+    }
+}
+
+/// Adds `scale`·`d` (one row of `dim` per entry of `rows`, or every row) to the rows of `target`.
+fn scatter_add(target: &mut [f32], d: &[f32], rows: Option<&[usize]>, dim: usize, scale: f32) {
+    let add = |t: &mut [f32], d: &[f32]| t.iter_mut().zip(d).for_each(|(g, d)| *g += scale * d);
+    match rows {
+        None => add(target, d),
+        Some(p) => {
+            for (&i, d) in p.iter().zip(d.chunks(dim)) {
+                add(&mut target[i * dim..(i + 1) * dim], d);
+            }
+        }
     }
 }

@@ -9,6 +9,7 @@
 //! MINE's bias-corrected surrogate, through the encoders (or detached when `mi_gradient` is off,
 //! as in the authors' code); (2) `mine_steps` steps of T_s and T_a maximising their bounds on
 //! fresh small stratified batches, with the encoders frozen (their samples detached).
+use super::adversary::Adversary;
 use super::by_hand::Posterior;
 use super::config::{CScaling, MineInput, MineRows, ReprConfig, MINE_ACTIVATION};
 use super::data::{gather, split_holdout, ReprData, Rows};
@@ -94,6 +95,10 @@ pub struct ReprTrainer {
     pub train: ReprData,
     /// Held-out rows, standardised.
     pub holdout: ReprData,
+    /// The adversarial c-probes on μ_s and μ_a (`c_adversary > 0`, else `None`).
+    pub adv_s: Option<Adversary>,
+    /// The probe on μ_a.
+    pub adv_a: Option<Adversary>,
     /// Which robots of `train.by_robot` the disentangle term sees (`None`: all).
     pub mine_robots: Option<Vec<bool>>,
     /// Threads for the steps' two halves (1 or 2; results are the same either way). Default:
@@ -158,6 +163,19 @@ impl ReprTrainer {
         let opt = Adam::new(named_vars(&model.vars), cfg.learning_rate, 1e-8)?;
         let opt_ts = Adam::new(named_vars(&mine_s.vars), cfg.mine_learning_rate, 1e-8)?;
         let opt_ta = Adam::new(named_vars(&mine_a.vars), cfg.mine_learning_rate, 1e-8)?;
+        let (adv_s, adv_a) = if cfg.c_adversary > 0.0 {
+            // From their own generator: every other network's initial values and every batch
+            // stay those of the same run without the probes.
+            let mut arng = Pcg32::seed_from_u64(seed ^ ADVERSARY_SEED);
+            let (h, lr, cd) = (&cfg.adversary_hidden, cfg.mine_learning_rate, t.cfg_dim);
+            let s = Adversary::new((cfg.z_state, cd), h, lr, &mut arng, dev)?;
+            (
+                Some(s),
+                Some(Adversary::new((cfg.z_action, cd), h, lr, &mut arng, dev)?),
+            )
+        } else {
+            (None, None)
+        };
         Ok(Self {
             model,
             mine_s,
@@ -169,6 +187,8 @@ impl ReprTrainer {
             rng,
             train,
             holdout,
+            adv_s,
+            adv_a,
             mine_robots,
             threads: std::thread::available_parallelism().map_or(1, |n| n.get().min(2)),
             pool: None,
@@ -256,18 +276,34 @@ impl ReprTrainer {
             }
             Ok(())
         };
+        // The adversarial probe's fit steps on the same batches' means (no random draw).
+        let fit = |adv: Option<&mut Adversary>, post: &Posterior, dim: usize| -> Result<()> {
+            if let Some(adv) = adv {
+                let mu = post.means();
+                for k in 0..steps {
+                    let (mk, ck) = (
+                        &mu[k * b * dim..(k + 1) * b * dim],
+                        &c[k * b * cd..(k + 1) * b * cd],
+                    );
+                    adv.fit_step(mk, ck, b)?;
+                }
+            }
+            Ok(())
+        };
         let (zs, za) = (model.cfg.z_state, model.cfg.z_action);
-        let (mine_s, opt_ts) = (&mut self.mine_s, &mut self.opt_ts);
+        let (mine_s, opt_ts, adv_s) = (&mut self.mine_s, &mut self.opt_ts, self.adv_s.as_mut());
         let state_half = move || -> Result<()> {
             let mut rng = Pcg32::seed_from_u64(seeds[0]);
-            let z = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?.into_code(on_means);
-            ascend(mine_s, opt_ts, &z, zs, &mut rng)
+            let post = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?;
+            fit(adv_s, &post, zs)?;
+            ascend(mine_s, opt_ts, &post.into_code(on_means), zs, &mut rng)
         };
-        let (mine_a, opt_ta) = (&mut self.mine_a, &mut self.opt_ta);
+        let (mine_a, opt_ta, adv_a) = (&mut self.mine_a, &mut self.opt_ta, self.adv_a.as_mut());
         let action_half = move || -> Result<()> {
             let mut rng = Pcg32::seed_from_u64(seeds[1]);
-            let z = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?.into_code(on_means);
-            ascend(mine_a, opt_ta, &z, za, &mut rng)
+            let post = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?;
+            fit(adv_a, &post, za)?;
+            ascend(mine_a, opt_ta, &post.into_code(on_means), za, &mut rng)
         };
         let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
         let (state, action) = both(pool, state_half, action_half);
@@ -289,6 +325,9 @@ impl ReprTrainer {
         )
     }
 }
+
+/// Mixed into the trainer's seed for the adversarial probes' own generator.
+const ADVERSARY_SEED: u64 = 0xad5e_0c0b_e000_0001;
 
 /// `c_scaling = space`: c's lower bounds map to 0 and its upper bounds to 1.
 fn space_scaling(info: &DataInfo, cfg_dim: usize) -> Result<Standardizer> {
@@ -407,19 +446,23 @@ mod tests {
     /// The hand-computed main step (three branches + the coupling term, Adam summing four
     /// stores) gives the loss and the gradient of the whole loss built as one candle graph,
     /// with and without the MI gradient, on one thread and on two, without L_dyn, with MINE
-    /// on the random robots' rows only, on the means, and with c scaled to its space.
+    /// on the random robots' rows only, on the means, with c scaled to its space, and with the
+    /// adversarial c-probes (on every row and on the random robots' rows).
     #[test]
     fn the_hand_step_is_the_graph_step() {
         let (all, rand) = (MineRows::All, MineRows::Random);
         let (sample, mean) = (MineInput::Sample, MineInput::Mean);
-        for (mi_gradient, threads, lambda_dyn, mine_rows, mine_input, c_scaling) in [
-            (true, 1, 5.0, all, sample, CScaling::Batch),
-            (true, 2, 5.0, all, sample, CScaling::Batch),
-            (false, 2, 5.0, all, sample, CScaling::Batch),
-            (true, 2, 0.0, all, sample, CScaling::Batch),
-            (true, 2, 5.0, rand, sample, CScaling::Batch),
-            (true, 1, 5.0, all, mean, CScaling::Space),
-            (true, 2, 5.0, rand, mean, CScaling::Space),
+        let (batch, space) = (CScaling::Batch, CScaling::Space);
+        for (mi_gradient, threads, lambda_dyn, mine_rows, mine_input, c_scaling, c_adversary) in [
+            (true, 1, 5.0, all, sample, batch, 0.0),
+            (true, 2, 5.0, all, sample, batch, 0.0),
+            (false, 2, 5.0, all, sample, batch, 0.0),
+            (true, 2, 0.0, all, sample, batch, 0.0),
+            (true, 2, 5.0, rand, sample, batch, 0.0),
+            (true, 1, 5.0, all, mean, space, 0.0),
+            (true, 2, 5.0, rand, mean, space, 0.0),
+            (true, 2, 5.0, all, sample, batch, 3.0),
+            (false, 1, 5.0, rand, mean, batch, 3.0),
         ] {
             let cfg = ReprConfig {
                 mi_gradient,
@@ -427,6 +470,7 @@ mod tests {
                 mine_rows,
                 mine_input,
                 c_scaling,
+                c_adversary,
                 ..ReprConfig::default()
             };
             let (data, info) = (robots(3), three_robots_info());
@@ -468,7 +512,7 @@ mod tests {
             }
             assert!(
                 worst < 1e-4,
-                "mi_gradient {mi_gradient}, λ2 {lambda_dyn}, {mine_rows:?}, {mine_input:?}: worst relative gap {worst}"
+                "mi_gradient {mi_gradient}, λ2 {lambda_dyn}, {mine_rows:?}, {mine_input:?}, λ_adv {c_adversary}: worst relative gap {worst}"
             );
         }
     }
@@ -545,6 +589,39 @@ mod tests {
         );
         let err = ReprTrainer::new(cfg, &data, 2, &Device::Cpu).err().unwrap();
         assert!(err.to_string().contains("c_scaling"), "{err}");
+    }
+
+    /// A checkpoint holds the probes and their optimisers: a run restored from it after three
+    /// steps goes on exactly as the uninterrupted one; a checkpoint without probes does not
+    /// restore onto settings with them.
+    #[test]
+    fn a_checkpoint_restores_the_adversaries() {
+        let data = two_robots();
+        let cfg = ReprConfig {
+            c_adversary: 5.0,
+            ..ReprConfig::default()
+        };
+        let new = |cfg: &ReprConfig| ReprTrainer::new(cfg.clone(), &data, 6, &Device::Cpu).unwrap();
+        let mut a = new(&cfg);
+        for _ in 0..3 {
+            a.step().unwrap();
+        }
+        let tensors: std::collections::HashMap<_, _> = a.tensors().unwrap().into_iter().collect();
+        assert!(tensors.keys().any(|k| k.starts_with("adv_a.")));
+        assert!(tensors.keys().any(|k| k.starts_with("opt_adv_s.")));
+        let state = a.state_json();
+        let mut b = new(&cfg);
+        b.restore(&tensors, &state).unwrap();
+        for _ in 0..3 {
+            let (la, lb) = (a.step().unwrap(), b.step().unwrap());
+            assert_eq!(la.terms(), lb.terms());
+        }
+        let plain = new(&ReprConfig::default());
+        let err = b.restore(
+            &plain.tensors().unwrap().into_iter().collect(),
+            &plain.state_json(),
+        );
+        assert!(err.unwrap_err().to_string().contains("adversarial"));
     }
 
     #[test]
