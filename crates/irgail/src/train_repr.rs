@@ -1,7 +1,7 @@
 //! `irgail train-repr`: the invariant representation module on a dataset from `irgail collect`.
 //!
 //! The output directory holds `losses.csv` (every step: total loss, each term, both MI
-//! estimates), `checkpoint.{safetensors,json}` (every `--checkpoint-every` steps, atomically;
+//! estimates, and with `c_adversary` the adversarial probes' errors, NaN without), `checkpoint.{safetensors,json}` (every `--checkpoint-every` steps, atomically;
 //! restarted with the same options a killed run resumes from it, the CSV cut back to its step),
 //! and at the end `repr.{safetensors,json}` and `invariance.json` (the held-out report).
 use crate::csv_log;
@@ -143,8 +143,13 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
         writeln!(log, "{}", csv_log::row(&l, &[]))?;
         bar.set_position(l.step as u64);
         if l.step % 50 == 0 {
+            let probe = if l.probe_state.is_nan() {
+                String::new()
+            } else {
+                format!("  P err s {:.3} a {:.3}", l.probe_state, l.probe_action)
+            };
             bar.set_message(format!(
-                "rec {:.3}  dyn {:.3}  I(z_s;c) {:.3}",
+                "rec {:.3}  dyn {:.3}  I(z_s;c) {:.3}{probe}",
                 l.rec_state, l.dynamics, l.mi_state
             ));
         }

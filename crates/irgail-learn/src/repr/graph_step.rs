@@ -103,6 +103,9 @@ impl ReprTrainer {
             kl_action: scalar(&kl_a)?,
             mi_state: scalar(&mi_s.estimate)?,
             mi_action: scalar(&mi_a.estimate)?,
+            // The probes' readings come from the T steps after this one.
+            probe_state: f64::NAN,
+            probe_action: f64::NAN,
         };
         Ok((out, vec![total.backward()?]))
     }

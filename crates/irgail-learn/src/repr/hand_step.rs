@@ -105,6 +105,9 @@ impl ReprTrainer {
             kl_action: kl_a,
             mi_state: mi_s.estimate,
             mi_action: mi_a.estimate,
+            // The probes' readings come from the T steps after this one.
+            probe_state: f64::NAN,
+            probe_action: f64::NAN,
         };
         Ok((out, vec![bs.grads, bs2.grads, ba.grads, coupling.grads]))
     }

@@ -47,10 +47,17 @@ pub struct ReprLosses {
     pub mi_state: f64,
     /// MINE estimate of I(z_a; c) (nats).
     pub mi_action: f64,
+    /// The adversarial probe's own reading of c from μ_s: ½‖P(μ_s) − c‖² on its fit batches
+    /// (mean over the step's fit steps, each before its update; ½ per dimension of c is what
+    /// predicting the mean gives). NaN without the probe. Not a term of the loss.
+    pub probe_state: f64,
+    /// The same for μ_a.
+    pub probe_action: f64,
 }
 
 impl ReprLosses {
-    /// The terms after the step, in the field order (`losses.csv`'s columns after `step`).
+    /// The main step's terms, in the field order (`losses.csv`'s columns after `step`, up to
+    /// the probes' readings).
     pub fn terms(&self) -> [f64; 9] {
         [
             self.total,
@@ -215,9 +222,13 @@ impl ReprTrainer {
         };
         // Encoders, decoders and dynamics only: T's gradients from this loss are discarded.
         self.opt.step_sum(&grads.iter().collect::<Vec<_>>(), None)?;
-        self.mine_steps()?;
+        let (probe_state, probe_action) = self.mine_steps()?;
         self.step += 1;
-        Ok(out)
+        Ok(ReprLosses {
+            probe_state,
+            probe_action,
+            ..out
+        })
     }
 
     /// The main step's batch and the seeds of its three branches' noise (s, s', a).
@@ -245,10 +256,12 @@ impl ReprTrainer {
     /// and the action half run on two threads when `threads` ≥ 2, meeting once; each draws its
     /// noise and permutations from its own generator seeded here, so the result does not
     /// depend on the thread count.
-    fn mine_steps(&mut self) -> Result<()> {
+    ///
+    /// Returns the adversarial probes' mean errors on their fit batches (NaN without them).
+    fn mine_steps(&mut self) -> Result<(f64, f64)> {
         let steps = self.model.cfg.mine_steps;
         if steps == 0 {
-            return Ok(());
+            return Ok((f64::NAN, f64::NAN));
         }
         let among = self.mine_robots.as_deref();
         let rows: Vec<usize> = (0..steps)
@@ -274,40 +287,45 @@ impl ReprTrainer {
                 );
                 opt.step(&mine.ascent_gradient(zk, ck, b, rng)?, None)?;
             }
-            Ok(())
+            Ok::<_, LearnError>(())
         };
-        // The adversarial probe's fit steps on the same batches' means (no random draw).
-        let fit = |adv: Option<&mut Adversary>, post: &Posterior, dim: usize| -> Result<()> {
-            if let Some(adv) = adv {
-                let mu = post.means();
-                for k in 0..steps {
-                    let (mk, ck) = (
-                        &mu[k * b * dim..(k + 1) * b * dim],
-                        &c[k * b * cd..(k + 1) * b * cd],
-                    );
-                    adv.fit_step(mk, ck, b)?;
-                }
+        // The adversarial probe's fit steps on the same batches' means (no random draw), and
+        // its mean error before them.
+        let fit = |adv: Option<&mut Adversary>, post: &Posterior, dim: usize| -> Result<f64> {
+            let Some(adv) = adv else {
+                return Ok(f64::NAN);
+            };
+            let mu = post.means();
+            let mut sum = 0.0;
+            for k in 0..steps {
+                let (mk, ck) = (
+                    &mu[k * b * dim..(k + 1) * b * dim],
+                    &c[k * b * cd..(k + 1) * b * cd],
+                );
+                sum += adv.fit_step(mk, ck, b)?;
             }
-            Ok(())
+            Ok(sum / steps as f64)
         };
         let (zs, za) = (model.cfg.z_state, model.cfg.z_action);
         let (mine_s, opt_ts, adv_s) = (&mut self.mine_s, &mut self.opt_ts, self.adv_s.as_mut());
-        let state_half = move || -> Result<()> {
+        let state_half = move || -> Result<f64> {
             let mut rng = Pcg32::seed_from_u64(seeds[0]);
             let post = Posterior::encode(&model.enc_s, (&s, c), n, zs, &mut rng)?;
-            fit(adv_s, &post, zs)?;
-            ascend(mine_s, opt_ts, &post.into_code(on_means), zs, &mut rng)
+            let probe = fit(adv_s, &post, zs)?;
+            ascend(mine_s, opt_ts, &post.into_code(on_means), zs, &mut rng)?;
+            Ok(probe)
         };
         let (mine_a, opt_ta, adv_a) = (&mut self.mine_a, &mut self.opt_ta, self.adv_a.as_mut());
-        let action_half = move || -> Result<()> {
+        let action_half = move || -> Result<f64> {
             let mut rng = Pcg32::seed_from_u64(seeds[1]);
             let post = Posterior::encode(&model.enc_a, (&a, c), n, za, &mut rng)?;
-            fit(adv_a, &post, za)?;
-            ascend(mine_a, opt_ta, &post.into_code(on_means), za, &mut rng)
+            let probe = fit(adv_a, &post, za)?;
+            ascend(mine_a, opt_ta, &post.into_code(on_means), za, &mut rng)?;
+            Ok(probe)
         };
         let pool = self.pool.as_ref().filter(|_| self.threads >= 2);
         let (state, action) = both(pool, state_half, action_half);
-        state.and(action)
+        Ok((state?, action?))
     }
 }
 
@@ -615,8 +633,16 @@ mod tests {
         for _ in 0..3 {
             let (la, lb) = (a.step().unwrap(), b.step().unwrap());
             assert_eq!(la.terms(), lb.terms());
+            assert_eq!(
+                (la.probe_state, la.probe_action),
+                (lb.probe_state, lb.probe_action)
+            );
+            // c standardised over two robots: ½ per dimension at most for a useful probe.
+            assert!(la.probe_state >= 0.0 && la.probe_state < 5.0, "{la:?}");
         }
-        let plain = new(&ReprConfig::default());
+        let mut plain = new(&ReprConfig::default());
+        let l = plain.step().unwrap();
+        assert!(l.probe_state.is_nan() && l.probe_action.is_nan(), "{l:?}");
         let err = b.restore(
             &plain.tensors().unwrap().into_iter().collect(),
             &plain.state_json(),
