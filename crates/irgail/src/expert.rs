@@ -34,6 +34,32 @@ pub fn code_version() -> String {
     )
 }
 
+/// The kind of CPU a run's numbers depend on: its architecture and widest SIMD level (gemm picks
+/// its matrix kernels by it at run time, so trained networks are bit-identical only between
+/// hosts of one kind), and the model name where `/proc/cpuinfo` gives one.
+pub fn host_cpu() -> String {
+    #[cfg(target_arch = "x86_64")]
+    let simd = if std::arch::is_x86_feature_detected!("avx512f") {
+        "AVX-512"
+    } else if std::arch::is_x86_feature_detected!("avx2") {
+        "AVX2, no AVX-512"
+    } else {
+        "no AVX2"
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let simd = "SIMD level not detected";
+    let model = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|t| {
+        t.lines()
+            .find_map(|l| l.strip_prefix("model name"))
+            .map(|l| l.trim_start_matches([' ', '\t', ':']).trim().to_string())
+    });
+    let arch = std::env::consts::ARCH;
+    match model {
+        Some(m) => format!("{arch}, {simd} ({m})"),
+        None => format!("{arch}, {simd}"),
+    }
+}
+
 /// A loaded policy with its normalisation and provenance.
 pub struct Expert {
     /// Networks.

@@ -248,7 +248,11 @@ pub fn markdown(results: &[Results]) -> String {
             fmt_list(&r.reference.target_expert_extrapolation),
             fmt_list(&r.reference.random_interpolation),
             fmt_list(&r.reference.random_extrapolation),
-            r.code_version
+            if r.host.is_empty() {
+                r.code_version.clone()
+            } else {
+                format!("{}, on {}", r.code_version, r.host)
+            }
         ));
     }
     s.push('\n');

@@ -139,6 +139,9 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(results["runs"].as_array().unwrap().len(), 10);
+    // The CPU kind is recorded (runs are bit-identical only between hosts of one kind).
+    let host = results["host"].as_str().unwrap();
+    assert!(host.starts_with(std::env::consts::ARCH), "{host}");
     assert!((results["reference"]["expert_return"].as_f64().unwrap() - 1000.0).abs() < 200.0);
     // The per-target reference exists, comes from the target's own expert, and is used.
     let reference = &results["reference"];

@@ -114,6 +114,10 @@ pub struct Results {
     pub wall_seconds: f64,
     /// Code version.
     pub code_version: String,
+    /// The CPU kind of the session that wrote the table ([`crate::expert::host_cpu`]); empty
+    /// in results written before it was recorded.
+    #[serde(default)]
+    pub host: String,
 }
 
 impl Results {
@@ -156,6 +160,7 @@ impl Results {
             cells,
             wall_seconds,
             code_version: code_version(),
+            host: crate::expert::host_cpu(),
         }
     }
 
