@@ -73,10 +73,40 @@ pub struct ReprConfig {
     /// means) turns it off: no probe is built and nothing else changes.
     #[serde(default)]
     pub c_adversary: f64,
+    /// Which means the adversarial probes read (`both` when missing).
+    #[serde(default = "AdversaryCodes::both")]
+    pub adversary_codes: AdversaryCodes,
     /// Hidden sizes of the adversarial probe, ReLU (choice: 64-64, the invariance report's
     /// probe's shape).
     #[serde(default = "adversary_hidden")]
     pub adversary_hidden: Vec<usize>,
+}
+
+/// Which posterior means the adversarial c-probes read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AdversaryCodes {
+    /// μ_s and μ_a, each with its own probe.
+    Both,
+    /// μ_s only.
+    State,
+    /// μ_a only.
+    Action,
+}
+
+impl AdversaryCodes {
+    fn both() -> Self {
+        AdversaryCodes::Both
+    }
+
+    /// Whether the state (`true`) or the action (`false`) means get a probe.
+    pub fn covers(self, state: bool) -> bool {
+        match self {
+            AdversaryCodes::Both => true,
+            AdversaryCodes::State => state,
+            AdversaryCodes::Action => !state,
+        }
+    }
 }
 
 fn adversary_hidden() -> Vec<usize> {
@@ -164,6 +194,7 @@ impl Default for ReprConfig {
             mine_rows: MineRows::All,
             mine_input: MineInput::Sample,
             c_adversary: 0.0,
+            adversary_codes: AdversaryCodes::Both,
             adversary_hidden: adversary_hidden(),
         }
     }

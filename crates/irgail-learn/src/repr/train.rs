@@ -170,19 +170,18 @@ impl ReprTrainer {
         let opt = Adam::new(named_vars(&model.vars), cfg.learning_rate, 1e-8)?;
         let opt_ts = Adam::new(named_vars(&mine_s.vars), cfg.mine_learning_rate, 1e-8)?;
         let opt_ta = Adam::new(named_vars(&mine_a.vars), cfg.mine_learning_rate, 1e-8)?;
-        let (adv_s, adv_a) = if cfg.c_adversary > 0.0 {
-            // From their own generator: every other network's initial values and every batch
-            // stay those of the same run without the probes.
-            let mut arng = Pcg32::seed_from_u64(seed ^ ADVERSARY_SEED);
-            let (h, lr, cd) = (&cfg.adversary_hidden, cfg.mine_learning_rate, t.cfg_dim);
-            let s = Adversary::new((cfg.z_state, cd), h, lr, &mut arng, dev)?;
-            (
-                Some(s),
-                Some(Adversary::new((cfg.z_action, cd), h, lr, &mut arng, dev)?),
-            )
-        } else {
-            (None, None)
+        // From their own generator: every other network's initial values and every batch stay
+        // those of the same run without the probes.
+        let mut arng = Pcg32::seed_from_u64(seed ^ ADVERSARY_SEED);
+        let (h, lr, cd) = (&cfg.adversary_hidden, cfg.mine_learning_rate, t.cfg_dim);
+        let mut probe = |state: bool, z: usize| -> Result<Option<Adversary>> {
+            if cfg.c_adversary > 0.0 && cfg.adversary_codes.covers(state) {
+                Ok(Some(Adversary::new((z, cd), h, lr, &mut arng, dev)?))
+            } else {
+                Ok(None)
+            }
         };
+        let (adv_s, adv_a) = (probe(true, cfg.z_state)?, probe(false, cfg.z_action)?);
         Ok(Self {
             model,
             mine_s,
@@ -405,6 +404,7 @@ fn mine_robots(rows: MineRows, info: &DataInfo, train: &ReprData) -> Result<Opti
 
 #[cfg(test)]
 mod tests {
+    use super::super::config::AdversaryCodes;
     use super::*;
     use candle_core::Tensor;
 
@@ -471,17 +471,20 @@ mod tests {
         let (all, rand) = (MineRows::All, MineRows::Random);
         let (sample, mean) = (MineInput::Sample, MineInput::Mean);
         let (batch, space) = (CScaling::Batch, CScaling::Space);
-        for (mi_gradient, threads, lambda_dyn, mine_rows, mine_input, c_scaling, c_adversary) in [
-            (true, 1, 5.0, all, sample, batch, 0.0),
-            (true, 2, 5.0, all, sample, batch, 0.0),
-            (false, 2, 5.0, all, sample, batch, 0.0),
-            (true, 2, 0.0, all, sample, batch, 0.0),
-            (true, 2, 5.0, rand, sample, batch, 0.0),
-            (true, 1, 5.0, all, mean, space, 0.0),
-            (true, 2, 5.0, rand, mean, space, 0.0),
-            (true, 2, 5.0, all, sample, batch, 3.0),
-            (false, 1, 5.0, rand, mean, batch, 3.0),
+        let (both_codes, state_codes) = (AdversaryCodes::Both, AdversaryCodes::State);
+        for (mi_gradient, threads, lambda_dyn, mine_rows, mine_input, c_scaling, adversary) in [
+            (true, 1, 5.0, all, sample, batch, (0.0, both_codes)),
+            (true, 2, 5.0, all, sample, batch, (0.0, both_codes)),
+            (false, 2, 5.0, all, sample, batch, (0.0, both_codes)),
+            (true, 2, 0.0, all, sample, batch, (0.0, both_codes)),
+            (true, 2, 5.0, rand, sample, batch, (0.0, both_codes)),
+            (true, 1, 5.0, all, mean, space, (0.0, both_codes)),
+            (true, 2, 5.0, rand, mean, space, (0.0, both_codes)),
+            (true, 2, 5.0, all, sample, batch, (3.0, both_codes)),
+            (false, 1, 5.0, rand, mean, batch, (3.0, both_codes)),
+            (true, 2, 5.0, rand, mean, batch, (3.0, state_codes)),
         ] {
+            let (c_adversary, adversary_codes) = adversary;
             let cfg = ReprConfig {
                 mi_gradient,
                 lambda_dyn,
@@ -489,6 +492,7 @@ mod tests {
                 mine_input,
                 c_scaling,
                 c_adversary,
+                adversary_codes,
                 ..ReprConfig::default()
             };
             let (data, info) = (robots(3), three_robots_info());
@@ -640,6 +644,11 @@ mod tests {
             // c standardised over two robots: ½ per dimension at most for a useful probe.
             assert!(la.probe_state >= 0.0 && la.probe_state < 5.0, "{la:?}");
         }
+        let state_only = new(&ReprConfig {
+            adversary_codes: AdversaryCodes::State,
+            ..cfg.clone()
+        });
+        assert!(state_only.adv_s.is_some() && state_only.adv_a.is_none());
         let mut plain = new(&ReprConfig::default());
         let l = plain.step().unwrap();
         assert!(l.probe_state.is_nan() && l.probe_action.is_nan(), "{l:?}");
