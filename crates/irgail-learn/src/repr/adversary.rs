@@ -7,6 +7,11 @@
 //! invariance report's R²(c | μ) measures. Why beside MINE: on 24 rows per robot MINE's estimate
 //! of I(μ_s; c) stayed at 0.03–0.08 nats while the report's probe read c from μ_s with R² ≈ 0.5
 //! (docs/results.md, "MINE on the means at a higher weight").
+//!
+//! Measured (docs/results.md, "An adversarial c-probe on the means"): on both codes it empties
+//! them (action reconstruction at the variance) before the means turn invariant, and on the
+//! state means alone it moves R²(c | μ_s) inside the seeds' spread; P is fooled (its error at
+//! chance) by codes a probe fitted after training still reads. Hence off by default.
 use crate::adam::{named_vars, Adam};
 use crate::mlp::{Activation, Mlp};
 use crate::Result;
