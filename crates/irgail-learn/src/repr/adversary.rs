@@ -12,6 +12,7 @@
 //! them (action reconstruction at the variance) before the means turn invariant, and on the
 //! state means alone it moves R²(c | μ_s) inside the seeds' spread; P is fooled (its error at
 //! chance) by codes a probe fitted after training still reads. Hence off by default.
+use super::model::Standardizer;
 use crate::adam::{named_vars, Adam};
 use crate::mlp::{Activation, Mlp};
 use crate::Result;
@@ -27,38 +28,16 @@ pub struct Adversary {
     pub(super) opt: Adam,
 }
 
-/// Variance floor of the per-batch standardisation.
-const VAR_EPS: f32 = 1e-8;
-
-/// The rows of `mu` standardised with their own column means and deviations (held constant:
-/// no gradient flows through them), and 1/deviation per column. P reads the codes at unit
-/// scale whatever their magnitude, as the invariance report's probe does; without it, means
-/// that carry c at a small scale (beside posterior noise of unit scale) look constant to P and
-/// the term is satisfied without removing anything (measured on the test family: R²(c | μ_s)
-/// 0.94 with the term at λ 10, as without it).
+/// The rows of `mu` standardised with their own column statistics ([`Standardizer`]: held
+/// constant, no gradient flows through them), and 1/deviation per column. P reads the codes at
+/// unit scale whatever their magnitude, as the invariance report's probe does; without it,
+/// means that carry c at a small scale (beside posterior noise of unit scale) look constant to
+/// P and the term is satisfied without removing anything (seen on a toy family during
+/// development: R²(c | μ_s) 0.94 with the term at λ 10, as without it).
 fn standardised(mu: &[f32], batch: usize) -> (Vec<f32>, Vec<f32>) {
-    let d = mu.len() / batch;
-    let mean = column_means(mu, batch);
-    let mut var = vec![0.0f32; d];
-    for row in mu.chunks(d) {
-        for ((v, x), m) in var.iter_mut().zip(row).zip(&mean) {
-            *v += (x - m) * (x - m);
-        }
-    }
-    let inv: Vec<f32> = var
-        .iter()
-        .map(|v| 1.0 / (v / batch as f32 + VAR_EPS).sqrt())
-        .collect();
-    let x = mu
-        .chunks(d)
-        .flat_map(|row| {
-            row.iter()
-                .zip(&mean)
-                .zip(&inv)
-                .map(|((x, m), k)| (x - m) * k)
-        })
-        .collect();
-    (x, inv)
+    let norm = Standardizer::fit(mu, mu.len() / batch);
+    let inv = norm.std.iter().map(|s| 1.0 / s).collect();
+    (norm.apply(mu), inv)
 }
 
 /// The column means of `batch` rows of `c`.
@@ -134,8 +113,14 @@ impl Adversary {
         let mean = c.mean_keepdim(0)?;
         let m = mu.mean_keepdim(0)?.detach();
         let centred = mu.broadcast_sub(&m)?;
-        let var = centred.detach().sqr()?.mean_keepdim(0)?;
-        let x = centred.broadcast_div(&(var + VAR_EPS as f64)?.sqrt()?)?;
+        // Standardizer's deviation, floored at 1e-3.
+        let std = centred
+            .detach()
+            .sqr()?
+            .mean_keepdim(0)?
+            .sqrt()?
+            .maximum(1e-3)?;
+        let x = centred.broadcast_div(&std)?;
         let d = self.net.forward(&x)?.broadcast_sub(&mean)?;
         Ok((d.sqr()?.sum(1)?.mean_all()? * 0.5)?)
     }

@@ -188,8 +188,13 @@ impl HandBranch {
                 scatter_add(target, d, r.rows, dim, r.lambda_mi as f32);
             }
             if let (Some((adv, weight)), Some(mu)) = (r.adversary, &means) {
-                let picked = pick(mu);
-                let mu = picked.as_deref().unwrap_or(mu);
+                // The means on MINE's rows: MINE's own input when it reads the means.
+                let picked = (!r.on_means).then(|| pick(mu)).flatten();
+                let mu = if r.on_means {
+                    zm
+                } else {
+                    picked.as_deref().unwrap_or(mu)
+                };
                 let (v, d) = adv.confusion_terms(mu, cm, n, weight as f32)?;
                 let target = dmu.get_or_insert_with(|| vec![0.0f32; b * dim]);
                 scatter_add(target, &d, r.rows, dim, 1.0);
