@@ -126,6 +126,11 @@ impl Mlp {
         }
     }
 
+    /// The layers' `(weight [out, in], bias [out])` tensors, first layer first.
+    pub(crate) fn layers(&self) -> &[(Tensor, Tensor)] {
+        &self.layers
+    }
+
     /// `[B, in] → [B, out]`.
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
         let mut h = x.clone();

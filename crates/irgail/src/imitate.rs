@@ -206,6 +206,9 @@ struct ProgressRow {
     approx_kl: f64,
     explained_variance: f64,
     steps_per_second: f64,
+    /// Mean ‖∇ₓ logit‖ at the gradient penalty's interpolates; NaN without the penalty (last,
+    /// so that logs written before it existed keep their columns).
+    disc_grad_norm: f64,
 }
 
 impl From<&IterationStats> for ProgressRow {
@@ -228,6 +231,7 @@ impl From<&IterationStats> for ProgressRow {
             approx_kl: p.approx_kl,
             explained_variance: p.explained_variance,
             steps_per_second: p.steps_per_second,
+            disc_grad_norm: s.disc.grad_norm,
         }
     }
 }

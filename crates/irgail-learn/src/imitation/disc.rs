@@ -10,7 +10,12 @@
 //!   over the agent half (extra negatives join the agent half);
 //! - reward −log(1 − D) = softplus(logit) (method_notes §5);
 //! - `updates` Adam steps per PPO iteration on fresh minibatches of `batch_size` expert and
-//!   `batch_size` agent rows (authors' example code: 10 steps of batch 64, Adam 3e-4, 100-100 ReLU).
+//!   `batch_size` agent rows (authors' example code: 10 steps of batch 64, Adam 3e-4, 100-100 ReLU);
+//! - optionally (`grad_penalty` λ > 0) λ·mean (‖∇ₓ l(x̂)‖ − 1)² at x̂ = αx_E + (1 − α)x_A, one
+//!   α ~ U(0, 1) per pair of rows, in the standardised input space. The input gradient of the
+//!   ReLU network is written out ([`Discriminator::input_gradient`]: the product of the
+//!   layers' weights and ReLU masks), so that it is an ordinary candle expression of the
+//!   weights and the penalty's own gradient flows to them.
 use super::DiscConfig;
 use crate::adam::named_vars as named;
 use crate::adam::Adam;
@@ -72,6 +77,8 @@ pub struct DiscStats {
     pub agent_accuracy: f64,
     /// Domain cross-entropy (TPIL; 0 otherwise).
     pub domain_loss: f64,
+    /// Mean ‖∇ₓ l‖ at the gradient penalty's interpolates (NaN without the penalty).
+    pub grad_norm: f64,
 }
 
 /// Saved state besides the weights.
@@ -205,6 +212,53 @@ impl Discriminator {
         Ok(self.trunk.forward(x)?.relu()?)
     }
 
+    /// ∇ₓ l(x) of each row of `x` (standardised inputs `[B, D]`), `[B, D]`, as a candle
+    /// expression of the weights: with hᵢ = relu(Wᵢhᵢ₋₁ + bᵢ) for every trunk layer (the
+    /// trunk's last one is followed by the ReLU of [`Self::features`]) and l = w·h_L + b, the
+    /// gradient is (…((w ⊙ m_L)W_L ⊙ m_{L−1})W_{L−1} … ⊙ m₁)W₁ with mᵢ = [Wᵢhᵢ₋₁ + bᵢ > 0]. The
+    /// masks are constants (ReLU's derivative is 0 almost everywhere), so candle's backward of
+    /// a function of this gradient is exact.
+    pub fn input_gradient(&self, x: &Tensor) -> Result<Tensor> {
+        let mut h = x.clone();
+        let mut masks = Vec::new();
+        for (w, b) in self.trunk.layers() {
+            let pre = h.matmul(&w.t()?)?.broadcast_add(b)?;
+            masks.push(pre.gt(0.0)?.to_dtype(candle_core::DType::F32)?);
+            h = pre.relu()?;
+        }
+        let (w_head, _) = &self.head.layers()[0];
+        let mut v = masks
+            .last()
+            .expect("validated: hidden layers")
+            .broadcast_mul(w_head)?;
+        let layers = self.trunk.layers();
+        for i in (0..layers.len()).rev() {
+            v = v.matmul(&layers[i].0)?;
+            if i > 0 {
+                v = (v * &masks[i - 1])?;
+            }
+        }
+        Ok(v)
+    }
+
+    /// The gradient penalty's mean (‖∇ₓ l(x̂)‖ − 1)² and mean ‖∇ₓ l(x̂)‖ at x̂ = αe + (1 − α)a,
+    /// α one uniform draw per row pair (`e`, `a` standardised `[B, D]`).
+    fn gradient_penalty(
+        &self,
+        e: &Tensor,
+        a: &Tensor,
+        rng: &mut impl Rng,
+    ) -> Result<(Tensor, f64)> {
+        let b = e.dim(0)?;
+        let alpha: Vec<f32> = (0..b).map(|_| rng.random::<f32>()).collect();
+        let alpha = Tensor::from_vec(alpha, (b, 1), &self.device)?;
+        let x = (e.broadcast_mul(&alpha)? + a.broadcast_mul(&(alpha.neg()? + 1.0)?)?)?;
+        let g = self.input_gradient(&x)?;
+        let norm = (g.sqr()?.sum_keepdim(1)? + 1e-12)?.sqrt()?;
+        let mean_norm = norm.mean_all()?.to_scalar::<f32>()? as f64;
+        Ok((((norm - 1.0)?.sqr()?.mean_all())?, mean_norm))
+    }
+
     /// Logits (log D − log(1 − D)) of feature rows.
     pub fn logits(&self, rows: &[f32]) -> Result<Vec<f32>> {
         let n = self.check("discriminator input", rows)?;
@@ -251,7 +305,14 @@ impl Discriminator {
         let as_f64 = |x: &[f32]| x.iter().map(|&v| v as f64).collect::<Vec<_>>();
         let cfg = self.state.cfg.clone();
         let b = cfg.batch_size;
-        let mut stats = DiscStats::default();
+        let mut stats = DiscStats {
+            grad_norm: if cfg.grad_penalty > 0.0 {
+                0.0
+            } else {
+                f64::NAN
+            },
+            ..DiscStats::default()
+        };
         for _ in 0..cfg.updates {
             let pick =
                 |rows: &[f32], n: usize, rng: &mut dyn rand::RngCore| -> (Vec<f32>, Vec<usize>) {
@@ -288,6 +349,11 @@ impl Discriminator {
                 let dloss = cross_entropy(&dl, &labels)?;
                 stats.domain_loss += dloss.to_scalar::<f32>()? as f64 / cfg.updates as f64;
                 loss = (loss + (dloss * cfg.domain_weight)?)?;
+            }
+            if cfg.grad_penalty > 0.0 {
+                let (gp, norm) = self.gradient_penalty(&te, &ta, rng)?;
+                stats.grad_norm += norm / cfg.updates as f64;
+                loss = (loss + (gp * cfg.grad_penalty)?)?;
             }
             let lv = loss.to_scalar::<f32>()?;
             if !lv.is_finite() {
@@ -498,5 +564,162 @@ mod tests {
         assert!(e.contains("non-finite"), "{e}");
         let e = d.rewards(&[1.0, 2.0, 3.0]).unwrap_err().to_string();
         assert!(e.contains("rows of 2 features"), "{e}");
+    }
+
+    fn small_disc(grad_penalty: f64, seed: u64) -> Discriminator {
+        let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(seed);
+        let cfg = DiscConfig {
+            hidden: vec![6, 5],
+            grad_penalty,
+            ..DiscConfig::default()
+        };
+        Discriminator::new(cfg, 3, 0, &mut rng, &Device::Cpu).unwrap()
+    }
+
+    fn rows(n: usize, seed: u64) -> Vec<f32> {
+        let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(seed);
+        (0..n * 3).map(|_| rng.random_range(-2.0f32..2.0)).collect()
+    }
+
+    /// The written-out input gradient equals central differences of the logits (a fresh
+    /// discriminator standardises by mean 0, variance 1, so its input is the row itself).
+    #[test]
+    fn input_gradient_matches_finite_differences_of_the_logits() {
+        let d = small_disc(0.0, 5);
+        let x = rows(8, 6);
+        let g = d
+            .input_gradient(&Tensor::from_vec(x.clone(), (8, 3), &Device::Cpu).unwrap())
+            .unwrap()
+            .to_vec2::<f32>()
+            .unwrap();
+        let h = 1e-2f32;
+        let mut nonzero = 0;
+        for r in 0..8 {
+            for k in 0..3 {
+                let mut up = x[r * 3..r * 3 + 3].to_vec();
+                let mut down = up.clone();
+                up[k] += h;
+                down[k] -= h;
+                let fd = (d.logits(&up).unwrap()[0] - d.logits(&down).unwrap()[0]) / (2.0 * h);
+                assert!(
+                    (g[r][k] - fd).abs() < 2e-3,
+                    "row {r} input {k}: {} vs {fd}",
+                    g[r][k]
+                );
+                nonzero += usize::from(fd.abs() > 1e-3);
+            }
+        }
+        assert!(
+            nonzero >= 12,
+            "too few rows with a gradient to check: {nonzero}"
+        );
+    }
+
+    /// candle's gradient of the penalty with respect to a first-layer weight equals a central
+    /// difference of the penalty itself (the same interpolates each time): the penalty's
+    /// second-order path through the written-out input gradient is right.
+    #[test]
+    fn the_penalty_gradient_reaches_the_weights() {
+        let d = small_disc(10.0, 7);
+        let dev = Device::Cpu;
+        let e = Tensor::from_vec(rows(16, 8), (16, 3), &dev).unwrap();
+        let a = Tensor::from_vec(rows(16, 9), (16, 3), &dev).unwrap();
+        let penalty = |d: &Discriminator| {
+            let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(10);
+            d.gradient_penalty(&e, &a, &mut rng).unwrap().0
+        };
+        let p = penalty(&d);
+        let grads = p.backward().unwrap();
+        let var = d.vars.data().lock().unwrap()["trunk.0.weight"].clone();
+        let g = grads.get(var.as_tensor()).unwrap().flatten_all().unwrap();
+        let g = g.to_vec1::<f32>().unwrap();
+        let w0 = var
+            .as_tensor()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        let h = 1e-3f32;
+        let mut checked = 0;
+        for k in 0..w0.len() {
+            let at = |delta: f32| {
+                let mut w = w0.clone();
+                w[k] += delta;
+                var.set(&Tensor::from_vec(w, (6, 3), &dev).unwrap())
+                    .unwrap();
+                penalty(&d).to_scalar::<f32>().unwrap()
+            };
+            let (up, mid, down) = (at(h), at(0.0), at(-h));
+            // The penalty jumps where a step flips a ReLU mask (of either layer: a first-layer
+            // weight moves every second-layer pre-activation). Where the one-sided differences
+            // disagree, the gradient must equal the side without the flip; elsewhere the
+            // central difference.
+            let (right, left) = ((up - mid) / h, (mid - down) / h);
+            let close = |fd: f32| (g[k] - fd).abs() < 0.05 * fd.abs() + 2e-4;
+            if (right - left).abs() > 0.05 * right.abs().max(left.abs()).max(0.1) {
+                assert!(
+                    close(right) || close(left),
+                    "weight {k}: {} vs {right} / {left}",
+                    g[k]
+                );
+                continue;
+            }
+            let fd = (up - down) / (2.0 * h);
+            assert!(close(fd), "weight {k}: {} vs {fd}", g[k]);
+            checked += usize::from(fd.abs() > 1e-3);
+        }
+        var.set(&Tensor::from_vec(w0.clone(), (6, 3), &dev).unwrap())
+            .unwrap();
+        assert!(
+            checked >= 6,
+            "too few smooth weights with a gradient: {checked} of 18"
+        );
+    }
+
+    /// On separable rows an unpenalised discriminator grows steep between the sides; with the
+    /// penalty its slope at the interpolates stays near 1 and it still separates them.
+    #[test]
+    fn the_penalty_keeps_the_slope_near_one() {
+        let expert: Vec<f32> = (0..200)
+            .flat_map(|i| [1.0 + 0.05 * ((i % 7) as f32 - 3.0), 1.0, 0.0])
+            .collect();
+        let agent: Vec<f32> = (0..200)
+            .flat_map(|i| [0.8, 0.8 + 0.05 * ((i % 5) as f32 - 2.0), 0.0])
+            .collect();
+        let src = DiscBatchSource {
+            expert: &expert,
+            expert_domains: None,
+            agent: &agent,
+            agent_domain: 0,
+            negatives: None,
+        };
+        let slope = |lambda: f64| {
+            let mut d = small_disc(lambda, 11);
+            d.state.cfg.updates = 1500;
+            let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(12);
+            let s = d.train(&src, &mut rng).unwrap();
+            let e = d.normalized(&expert).unwrap();
+            let a = d.normalized(&agent).unwrap();
+            let (_, norm) = d.gradient_penalty(&e, &a, &mut rng).unwrap();
+            let right = |rows: &[f32], expert: bool| {
+                let l = d.logits(rows).unwrap();
+                l.iter().filter(|&&l| (l > 0.0) == expert).count() as f64 / l.len() as f64
+            };
+            (s, norm, right(&expert, true), right(&agent, false))
+        };
+        let (plain, steep, ..) = slope(0.0);
+        let (pen, kept, e_acc, a_acc) = slope(10.0);
+        assert!(
+            plain.grad_norm.is_nan() && pen.grad_norm.is_finite(),
+            "{plain:?} {pen:?}"
+        );
+        assert!(
+            (steep - 1.0).abs() > 1.0 && (kept - 1.0).abs() < 0.3,
+            "slope at the interpolates: {steep} unpenalised, {kept} penalised"
+        );
+        assert!(
+            e_acc > 0.9 && a_acc > 0.9,
+            "penalised accuracy {e_acc} / {a_acc}"
+        );
     }
 }

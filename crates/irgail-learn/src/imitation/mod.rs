@@ -36,6 +36,12 @@ pub struct DiscConfig {
     /// The imitation reward computed from D. Missing in a saved run: `gail`.
     #[serde(default)]
     pub reward: RewardKind,
+    /// Weight λ of the gradient penalty λ·E[(‖∇ₓ l(x̂)‖ − 1)²] on the logit l at random
+    /// interpolates x̂ of expert and agent rows (Gulrajani et al. 2017, as in Kostrikov et al.'s
+    /// DAC: λ 10; method_notes §5); 0 = none (the paper's and the authors' example code's).
+    /// Missing in a saved run: 0.
+    #[serde(default)]
+    pub grad_penalty: f64,
 }
 
 /// The learner's reward from the discriminator's logit l = log D − log(1 − D).
@@ -61,6 +67,7 @@ impl Default for DiscConfig {
             domain_weight: 0.2,
             grl_scale: 1.0,
             reward: RewardKind::Gail,
+            grad_penalty: 0.0,
         }
     }
 }
@@ -92,6 +99,7 @@ impl DiscConfig {
         for (f, v) in [
             ("disc.domain_weight", self.domain_weight),
             ("disc.grl_scale", self.grl_scale),
+            ("disc.grad_penalty", self.grad_penalty),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(LearnError::config(f, v, "a number ≥ 0"));
