@@ -81,6 +81,11 @@ pub struct ImitateArgs {
     /// two are diagnostics of where the representation loses what the discriminator needs.
     #[arg(long, default_value = "both")]
     pub encode: EncodedParts,
+    /// IR-GAIL with TPIL's discriminator: a domain head behind gradient reversal and the
+    /// expert robots' random-policy negatives (from `--data`), so that what the codes keep of
+    /// the robot cannot tell expert from agent rows. A deviation from the paper; off by default.
+    #[arg(long)]
+    pub confuse_domains: bool,
     /// Evaluation episodes of the final policy (deterministic).
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..), default_value_t = 10)]
     pub eval_episodes: usize,
@@ -245,6 +250,9 @@ struct ImitationInfo {
     /// Missing in runs from before it: `both`.
     #[serde(default)]
     encode: EncodedParts,
+    /// `--confuse-domains` (missing in runs from before it: false).
+    #[serde(default)]
+    confuse_domains: bool,
     disc: DiscConfig,
 }
 
@@ -270,10 +278,19 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
     let (demos, header) = load_data(&args.data.join("demos.safetensors"), family, obs)?;
     let n_experts = header.robots.len() as u32;
     let expert = expert_data(&demos);
-    let spec = args.method.spec();
+    let mut spec = args.method.spec();
+    if args.confuse_domains {
+        if spec.features != Features::Latent {
+            bail!(
+                "--confuse-domains is IR-GAIL's option (TPIL has a domain head already, GAIL has none by design); got --method {}",
+                args.method
+            );
+        }
+        spec = spec.with_domain_confusion();
+    }
     let negatives = if spec.negatives {
         let (t, _) = load_data(&args.data.join("negatives.safetensors"), family, obs)
-            .context("TPIL needs random-policy negatives (irgail collect --negative-steps > 0)")?;
+            .context("TPIL and --confuse-domains need random-policy negatives (irgail collect --negative-steps > 0)")?;
         Some(expert_data(&t))
     } else {
         None
@@ -298,7 +315,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             }
         }
     };
-    let domains = args.method.domains(n_experts as usize);
+    let domains = spec.domains(n_experts as usize);
     let target_c: Vec<f32> = config.values().iter().map(|&x| x as f32).collect();
     let info = ImitationInfo {
         method: args.method,
@@ -310,6 +327,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
         } else {
             EncodedParts::Both
         },
+        confuse_domains: args.confuse_domains,
         disc: disc_cfg.clone(),
     };
     let run = RunInfo {

@@ -104,32 +104,78 @@ fn expert_collect_representation_and_imitation_return_what_they_wrote() {
     );
     assert!(rep.holdout_transitions > 0 && rep.rec_state.is_finite());
 
-    let run = imitate::train(
-        &ImitateArgs {
-            method: Method::Irgail,
-            robot: robot("pole_length=1.75,gear=1"),
-            data: root.join("data"),
-            repr: Some(root.join("repr")),
-            steps: 4096,
-            seed: 1,
-            out: root.join("run"),
-            preset: "default".into(),
-            sets: vec![],
-            disc_sets: vec![],
-            latent: LatentInput::Sample,
-            encode: irgail_learn::imitation::EncodedParts::Both,
-            eval_episodes: 3,
-            checkpoint_every: 10,
-            quiet: true,
-        },
-        None,
-    )
-    .unwrap();
+    let args = ImitateArgs {
+        method: Method::Irgail,
+        robot: robot("pole_length=1.75,gear=1"),
+        data: root.join("data"),
+        repr: Some(root.join("repr")),
+        steps: 4096,
+        seed: 1,
+        out: root.join("run"),
+        preset: "default".into(),
+        sets: vec![],
+        disc_sets: vec![],
+        latent: LatentInput::Sample,
+        encode: irgail_learn::imitation::EncodedParts::Both,
+        confuse_domains: false,
+        eval_episodes: 3,
+        checkpoint_every: 10,
+        quiet: true,
+    };
+    let run = imitate::train(&args, None).unwrap();
     assert_eq!((run.steps, run.returns.len()), (4096, 3));
     let written: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(root.join("run/result.json")).unwrap())
             .unwrap();
     assert_eq!(written["return_mean"].as_f64(), Some(run.return_mean));
+
+    // --confuse-domains: the same IR-GAIL run with TPIL's domain head (2 expert robots + the
+    // learner's: 3 classes) trained on the negatives; GAIL refuses the flag.
+    let confused = ImitateArgs {
+        out: root.join("run_confused"),
+        confuse_domains: true,
+        ..args.clone()
+    };
+    imitate::train(&confused, None).unwrap();
+    let t = candle_core::safetensors::load(
+        root.join("run_confused/checkpoint.safetensors"),
+        &candle_core::Device::Cpu,
+    )
+    .unwrap();
+    assert_eq!(t["disc.domain_head.0.weight"].dims()[0], 3);
+    assert!(!candle_core::safetensors::load(
+        root.join("run/checkpoint.safetensors"),
+        &candle_core::Device::Cpu
+    )
+    .unwrap()
+    .contains_key("disc.domain_head.0.weight"));
+    let log = std::fs::read_to_string(root.join("run_confused/progress.csv")).unwrap();
+    let col = log
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "domain_loss")
+        .unwrap();
+    let first: f64 = log
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(col)
+        .unwrap()
+        .parse()
+        .unwrap();
+    // Cross-entropy over 3 classes starts near ln 3 = 1.10.
+    assert!((first - 3f64.ln()).abs() < 0.5, "domain loss {first}");
+    let gail = ImitateArgs {
+        method: Method::Gail,
+        repr: None,
+        out: root.join("run_gail_confused"),
+        ..confused
+    };
+    let e = imitate::train(&gail, None).unwrap_err().to_string();
+    assert!(e.contains("--confuse-domains") && e.contains("gail"), "{e}");
     let _ = std::fs::remove_dir_all(&root);
 }
 

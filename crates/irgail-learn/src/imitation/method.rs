@@ -36,6 +36,31 @@ pub struct MethodSpec {
     pub negatives: bool,
 }
 
+impl MethodSpec {
+    /// The same features with TPIL's discriminator: a domain head behind gradient reversal and
+    /// random-policy negatives of the expert robots (so that a robot's domain does not tell
+    /// expert from agent rows). On IR-GAIL's codes this is a deviation from the paper
+    /// (`irgail imitate --confuse-domains`): the discriminator can then not separate the sides
+    /// by what the codes keep of the robot, only by behaviour.
+    pub fn with_domain_confusion(self) -> Self {
+        Self {
+            domain_head: true,
+            negatives: true,
+            ..self
+        }
+    }
+
+    /// Classes of the domain head for demonstrations from `experts` robots (0: no head): one
+    /// per expert robot and one for the learner's.
+    pub fn domains(&self, experts: usize) -> usize {
+        if self.domain_head {
+            experts + 1
+        } else {
+            0
+        }
+    }
+}
+
 impl Method {
     /// Every method.
     pub const ALL: [Method; 3] = [Method::Gail, Method::Tpil, Method::Irgail];
@@ -72,11 +97,7 @@ impl Method {
 
     /// Classes of the domain head for demonstrations from `experts` robots (0: no head).
     pub fn domains(self, experts: usize) -> usize {
-        if self.spec().domain_head {
-            experts + 1
-        } else {
-            0
-        }
+        self.spec().domains(experts)
     }
 }
 
@@ -112,5 +133,13 @@ mod tests {
         assert_eq!(Method::Gail.domains(4), 0);
         assert_eq!(Method::Irgail.spec().features, Features::Latent);
         assert!(Method::Tpil.spec().negatives && !Method::Gail.spec().negatives);
+        let confused = Method::Irgail.spec().with_domain_confusion();
+        assert_eq!(confused.features, Features::Latent);
+        assert!(confused.domain_head && confused.negatives);
+        assert_eq!(confused.domains(4), 5);
+        assert_eq!(
+            Method::Tpil.spec().with_domain_confusion(),
+            Method::Tpil.spec()
+        );
     }
 }

@@ -547,6 +547,7 @@ fn run_args(
         disc_sets: s.settings.disc.clone(),
         latent: s.settings.imitate.latent,
         encode: s.settings.imitate.encode,
+        confuse_domains: s.settings.imitate.confuse_domains && v.repr().is_some(),
         eval_episodes: p.eval_episodes,
         checkpoint_every: 10,
         quiet,

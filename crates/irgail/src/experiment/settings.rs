@@ -122,6 +122,10 @@ pub struct ImitateSettings {
     /// diagnostics). Missing in experiments from before it: `both`.
     #[serde(default)]
     pub encode: EncodedParts,
+    /// IR-GAIL's discriminator with TPIL's domain head and negatives (`irgail imitate
+    /// --confuse-domains`; a deviation from the paper). Missing in older experiments: false.
+    #[serde(default)]
+    pub confuse_domains: bool,
 }
 
 impl Default for ImitateSettings {
@@ -129,6 +133,7 @@ impl Default for ImitateSettings {
         Self {
             latent: LatentInput::Sample,
             encode: EncodedParts::Both,
+            confuse_domains: false,
         }
     }
 }
