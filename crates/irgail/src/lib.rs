@@ -12,6 +12,7 @@ pub mod experiment;
 pub mod expert;
 pub mod figures;
 pub mod imitate;
+pub mod imitation_tries;
 pub mod overrides;
 pub mod plot;
 pub mod progress;

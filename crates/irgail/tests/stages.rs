@@ -176,6 +176,46 @@ fn expert_collect_representation_and_imitation_return_what_they_wrote() {
     };
     let e = imitate::train(&gail, None).unwrap_err().to_string();
     assert!(e.contains("--confuse-domains") && e.contains("gail"), "{e}");
+
+    // Two tries: the chosen one is the lowest discriminator accuracy, its files are the run's.
+    use irgail::imitation_tries;
+    let two = ImitateArgs {
+        out: root.join("run_tries"),
+        ..args.clone()
+    };
+    let r = imitation_tries::train(&two, 2, None).unwrap();
+    let t: imitation_tries::Tries =
+        serde_json::from_str(&std::fs::read_to_string(root.join("run_tries/tries.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        t.tries.iter().map(|x| x.seed).collect::<Vec<_>>(),
+        [1, 1001]
+    );
+    let scores: Vec<f64> = (0..2)
+        .map(|k| {
+            imitation_tries::confusion_score(&root.join(format!("run_tries/try_{k}/progress.csv")))
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(t.tries.iter().map(|x| x.score).collect::<Vec<_>>(), scores);
+    assert_ne!(scores[0], scores[1], "two seeds should differ");
+    let want = if scores[1] < scores[0] { 1 } else { 0 };
+    assert_eq!(t.chosen, want);
+    let chosen = root.join(format!("run_tries/try_{want}"));
+    for f in ["result.json", "progress.csv", "policy.safetensors"] {
+        assert_eq!(
+            std::fs::read(root.join("run_tries").join(f)).unwrap(),
+            std::fs::read(chosen.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert_eq!(r.seed, [1, 1001][want]);
+    // Try 0 is the single-seed run itself.
+    assert_eq!(t.tries[0].return_mean, run.return_mean);
+    // Finished: found, not retrained.
+    let again = imitation_tries::train(&two, 2, None).unwrap();
+    assert_eq!(again.return_mean, r.return_mean);
+    assert!(imitation_tries::train(&two, 9, None).is_err());
     let _ = std::fs::remove_dir_all(&root);
 }
 

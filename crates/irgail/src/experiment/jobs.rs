@@ -5,7 +5,6 @@ use super::{
     expert, reference, reference_dir, repr_dir, repr_sets, run_args, run_dir, Mode, Setup, Variant,
 };
 use crate::collect::{self, CollectArgs};
-use crate::imitate;
 use crate::train_repr::{self, TrainReprArgs};
 use anyhow::Result;
 use serde::Serialize;
@@ -250,7 +249,7 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
                         inputs,
                         vec![dir.clone()],
                         deps,
-                        p.imitation_steps,
+                        p.imitation_steps * s.settings.imitate.tries as u64,
                         dir.join("result.json"),
                     );
                 }
@@ -342,7 +341,7 @@ pub fn run_job(
         Work::Reference => reference(out, s).map(|_| ()),
         Work::Imitate(mode, t, v, seed) => {
             let a = run_args(out, s, *mode, *t, *v, *seed, quiet);
-            imitate::train(&a, Some(overall)).map(|_| ())
+            crate::imitation_tries::train(&a, s.settings.imitate.tries, Some(overall)).map(|_| ())
         }
         Work::Results => super::write_results(out).map(|_| ()),
     }

@@ -126,6 +126,15 @@ pub struct ImitateSettings {
     /// --confuse-domains`; a deviation from the paper). Missing in older experiments: false.
     #[serde(default)]
     pub confuse_domains: bool,
+    /// Seeds per imitation run, the one whose discriminator ends most confused kept
+    /// (`crate::imitation_tries`; every method alike, chosen without the target's reward).
+    /// 1: one seed, as the paper. Missing in older experiments: 1.
+    #[serde(default = "one")]
+    pub tries: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for ImitateSettings {
@@ -134,6 +143,7 @@ impl Default for ImitateSettings {
             latent: LatentInput::Sample,
             encode: EncodedParts::Both,
             confuse_domains: false,
+            tries: 1,
         }
     }
 }
@@ -222,6 +232,13 @@ impl Settings {
             bail!(
                 "--set expert.tries={}: must be 1 to {MAX_EXPERT_TRIES} (PPO seeds per expert)",
                 expert.tries
+            );
+        }
+        let max = crate::imitation_tries::MAX_TRIES;
+        if !(1..=max).contains(&imitate.tries) {
+            bail!(
+                "--set imitate.tries={}: must be 1 to {max} (imitation seeds per run)",
+                imitate.tries
             );
         }
         // Check the representation and discriminator lines now, not an hour into the run.
@@ -318,6 +335,7 @@ mod tests {
         let both = Settings::new(Protocol::Ours, &[]).unwrap();
         assert_eq!(both.imitate.encode, EncodedParts::Both);
         let old: ImitateSettings = serde_json::from_str(r#"{"latent": "sample"}"#).unwrap();
+        assert_eq!(old.tries, 1);
         assert_eq!(
             old, both.imitate,
             "an experiment.json from before the setting"
@@ -370,6 +388,20 @@ mod tests {
         assert_eq!(Settings::new(Protocol::Ours, &[]).unwrap().expert.tries, 1);
         let s = Settings::new(Protocol::Ours, &["expert.tries=3".into()]).unwrap();
         assert_eq!(s.expert.tries, 3);
+        let s = Settings::new(Protocol::Ours, &["imitate.tries=2".into()]).unwrap();
+        assert_eq!(
+            (
+                s.imitate.tries,
+                Settings::new(Protocol::Ours, &[]).unwrap().imitate.tries
+            ),
+            (2, 1)
+        );
+        for bad in ["imitate.tries=0", "imitate.tries=9"] {
+            let e = Settings::new(Protocol::Ours, &[bad.into()])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("imitate.tries") && e.contains("1 to 8"), "{e}");
+        }
         for bad in ["expert.tries=0", "expert.tries=9", "expert.seeds=2"] {
             let err = Settings::new(Protocol::Ours, &[bad.into()]).unwrap_err();
             let text = format!("{err:#}");
