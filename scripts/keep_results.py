@@ -2,7 +2,8 @@
 """Copies an experiment's compact results into the repository (no policies, no datasets):
 experiment.json, reference.json, results.json, table.md, each representation's
 invariance.json (as invariance/<name>_seed_<s>.json), each expert's tries.json (as
-tries/<experts|references>_<name>.json, where experts took several seeds) and each run's result.json and a
+tries/<experts|references>_<name>.json, where experts took several seeds) and each run's result.json
+(and tries.json, where the run took several imitation seeds) and a
 downsampled progress.csv (every K-th row and the last; as curves/<mode>_<t>/<variant>/seed_<s>.csv).
 
     scripts/keep_results.py runs/ab/idp_ours docs/results/ab/idp_ours [--every 4]
@@ -43,6 +44,9 @@ def main():
         if lines[-1] not in keep:
             keep.append(lines[-1])
         (out / "progress.csv").write_text("\n".join(keep) + "\n")
+        # A run of several imitation seeds (imitate.tries): the record of every try.
+        if (res.parent / "tries.json").exists():
+            shutil.copy(res.parent / "tries.json", out / "tries.json")
 
 
 if __name__ == "__main__":
