@@ -544,7 +544,7 @@ fn run_args(
         out: run_dir(out, mode, t, v, seed),
         preset: p.preset.clone(),
         sets: s.settings.ppo.clone(),
-        disc_sets: s.settings.disc.clone(),
+        disc_sets: disc_lines(s, v),
         latent: s.settings.imitate.latent,
         encode: s.settings.imitate.encode,
         confuse_domains: s.settings.imitate.confuse_domains && v.repr().is_some(),
@@ -552,6 +552,19 @@ fn run_args(
         checkpoint_every: 10,
         quiet,
     }
+}
+
+/// The `--disc` lines of variant `v`'s runs: `imitate.latent_disc_updates` first where it
+/// reads the codes (so that the protocol's and the user's `disc.` lines override it), then the
+/// `disc.` lines.
+fn disc_lines(s: &Setup, v: Variant) -> Vec<String> {
+    let n = s.settings.imitate.latent_disc_updates;
+    let mut lines = Vec::new();
+    if n > 0 && v.repr().is_some() {
+        lines.push(format!("updates={n}"));
+    }
+    lines.extend(s.settings.disc.iter().cloned());
+    lines
 }
 
 /// The results of the runs of `out` that have finished (an experiment still running, or stopped):
@@ -776,6 +789,40 @@ mod tests {
         assert_eq!(
             s.variants,
             vec![Variant::Gail, Variant::Tpil, Variant::Irgail]
+        );
+    }
+
+    /// The codes' discriminator takes 40 steps in `ours` and the raw ones the authors' 10; the
+    /// paper's protocol and a user's `disc.updates` set every method's.
+    #[test]
+    fn discriminator_steps_follow_what_the_discriminator_reads() {
+        let steps = |args: &ExperimentArgs, v: Variant| {
+            let s = setup(args).unwrap();
+            crate::imitate::disc_config(&disc_lines(&s, v))
+                .unwrap()
+                .updates
+        };
+        let ours = ExperimentArgs::default();
+        let all: Vec<usize> = Variant::ALL.iter().map(|&v| steps(&ours, v)).collect();
+        assert_eq!(all, [10, 10, 40, 40, 40]);
+        let paper = ExperimentArgs {
+            protocol: Protocol::Paper,
+            ..ExperimentArgs::default()
+        };
+        assert_eq!(
+            (steps(&paper, Variant::Gail), steps(&paper, Variant::Irgail)),
+            (10, 10)
+        );
+        let user = ExperimentArgs {
+            sets: vec!["disc.updates=5".into()],
+            ..ExperimentArgs::default()
+        };
+        assert_eq!(
+            (
+                steps(&user, Variant::Tpil),
+                steps(&user, Variant::IrgailNoDyn)
+            ),
+            (5, 5)
         );
     }
 }

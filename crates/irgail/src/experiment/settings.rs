@@ -26,7 +26,10 @@ pub enum Protocol {
     /// random-policy rollouts of the target robots too, and MINE on random-policy rows only
     /// (docs/results.md, "Extrapolation: the A/B of issue 12", arm `targets`: the only arm
     /// above GAIL and TPIL in all four pooled cells of IDP and Hopper; without the targets'
-    /// rollouts it is arm `ours2`, this protocol before 2026-12-15).
+    /// rollouts it is arm `ours2`, this protocol before 2026-12-15), and 40 discriminator steps
+    /// per iteration where the discriminator reads the codes (IR-GAIL and its ablations; GAIL
+    /// and TPIL keep the authors' 10: docs/results.md, "The discriminator's strength decides
+    /// the failed seeds"; 10 for every method before 2026-12-17).
     Ours,
 }
 
@@ -57,6 +60,7 @@ impl Protocol {
             "repr.mine_rows=random",
             "repr.mine_input=sample",
             "disc.reward=gail",
+            "imitate.latent_disc_updates=40",
         ];
         match self {
             Protocol::Paper => paper.map(String::from).to_vec(),
@@ -131,6 +135,13 @@ pub struct ImitateSettings {
     /// 1: one seed, as the paper. Missing in older experiments: 1.
     #[serde(default = "one")]
     pub tries: usize,
+    /// Discriminator steps per iteration for the variants that read the representation's codes
+    /// (IR-GAIL and its ablations), given before the `disc.` lines (so `--set disc.updates=N`
+    /// still sets every method's); 0: `disc.updates` for them too. On Swimmer (K) 3 / 10 / 20 /
+    /// 40 steps gave IR-GAIL 0.22 / 0.67 / 0.84 / 1.01 at interpolation over six seeds, while
+    /// 40 left GAIL level and TPIL lower than the authors' 10. Missing in older experiments: 0.
+    #[serde(default)]
+    pub latent_disc_updates: usize,
 }
 
 fn one() -> usize {
@@ -144,6 +155,7 @@ impl Default for ImitateSettings {
             encode: EncodedParts::Both,
             confuse_domains: false,
             tries: 1,
+            latent_disc_updates: 0,
         }
     }
 }
@@ -241,6 +253,12 @@ impl Settings {
                 imitate.tries
             );
         }
+        if imitate.latent_disc_updates > 1000 {
+            bail!(
+                "--set imitate.latent_disc_updates={}: must be 0 (the disc. setting) to 1000",
+                imitate.latent_disc_updates
+            );
+        }
         // Check the representation and discriminator lines now, not an hour into the run.
         crate::train_repr::config(&repr).context("--set repr.")?;
         crate::imitate::disc_config(&disc).context("--set disc.")?;
@@ -335,10 +353,11 @@ mod tests {
         let both = Settings::new(Protocol::Ours, &[]).unwrap();
         assert_eq!(both.imitate.encode, EncodedParts::Both);
         let old: ImitateSettings = serde_json::from_str(r#"{"latent": "sample"}"#).unwrap();
-        assert_eq!(old.tries, 1);
+        assert_eq!((old.tries, old.latent_disc_updates), (1, 0));
         assert_eq!(
-            old, both.imitate,
-            "an experiment.json from before the setting"
+            old,
+            ImitateSettings::default(),
+            "an experiment.json from before the settings"
         );
         assert!(s.plan.is_empty(), "the budget's numbers unless asked for");
         let n = Settings::new(Protocol::Ours, &["plan.imitation_steps=450000".into()]).unwrap();
@@ -360,6 +379,13 @@ mod tests {
         assert_eq!(s.repr.last().unwrap(), "steps=100");
         assert!(s.repr.contains(&"mine_rows=all".to_string()));
         assert_eq!(s.disc, vec!["reward=gail", "reward=logit"]);
+        // The codes' discriminator: 40 steps in `ours`, the disc. setting in `paper`.
+        assert_eq!(s.imitate.latent_disc_updates, 0);
+        let ours40 = Settings::new(Protocol::Ours, &[]).unwrap();
+        assert_eq!(ours40.imitate.latent_disc_updates, 40);
+        assert!(
+            Settings::new(Protocol::Ours, &["imitate.latent_disc_updates=1001".into()]).is_err()
+        );
         assert_eq!(s.ppo, vec!["env_threads=1", "num_envs=2"]);
         let paper = Settings::new(Protocol::Paper, &[]).unwrap();
         assert_eq!(paper.data.space_robot_count(), 0);
