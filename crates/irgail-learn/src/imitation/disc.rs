@@ -549,13 +549,7 @@ mod tests {
         let agent: Vec<f32> = (0..200)
             .flat_map(|i| [-1.0, -1.0 + 0.1 * ((i % 5) as f32 - 2.0)])
             .collect();
-        let src = DiscBatchSource {
-            expert: &expert,
-            expert_domains: None,
-            agent: &agent,
-            agent_domain: 0,
-            negatives: None,
-        };
+        let src = two_sided(&expert, &agent);
         let s = d.train(&src, &mut rng).unwrap();
         assert!(s.expert_accuracy > 0.9 && s.agent_accuracy > 0.9, "{s:?}");
         let r = d.rewards(&[1.0, 1.0, -1.0, -1.0]).unwrap();
@@ -564,6 +558,17 @@ mod tests {
         assert!(e.contains("non-finite"), "{e}");
         let e = d.rewards(&[1.0, 2.0, 3.0]).unwrap_err().to_string();
         assert!(e.contains("rows of 2 features"), "{e}");
+    }
+
+    /// Expert and agent rows only (no domains, no negatives).
+    fn two_sided<'a>(expert: &'a [f32], agent: &'a [f32]) -> DiscBatchSource<'a> {
+        DiscBatchSource {
+            expert,
+            expert_domains: None,
+            agent,
+            agent_domain: 0,
+            negatives: None,
+        }
     }
 
     fn small_disc(grad_penalty: f64, seed: u64) -> Discriminator {
@@ -686,13 +691,7 @@ mod tests {
         let agent: Vec<f32> = (0..200)
             .flat_map(|i| [0.8, 0.8 + 0.05 * ((i % 5) as f32 - 2.0), 0.0])
             .collect();
-        let src = DiscBatchSource {
-            expert: &expert,
-            expert_domains: None,
-            agent: &agent,
-            agent_domain: 0,
-            negatives: None,
-        };
+        let src = two_sided(&expert, &agent);
         let slope = |lambda: f64| {
             let mut d = small_disc(lambda, 11);
             d.state.cfg.updates = 1500;
