@@ -138,8 +138,9 @@ pub struct ImitateSettings {
     /// Discriminator steps per iteration for the variants that read the representation's codes
     /// (IR-GAIL and its ablations), given before the `disc.` lines (so `--set disc.updates=N`
     /// still sets every method's); 0: `disc.updates` for them too. On Swimmer (K) 3 / 10 / 20 /
-    /// 40 steps gave IR-GAIL 0.22 / 0.67 / 0.84 / 1.01 at interpolation over six seeds, while
-    /// 40 left GAIL level and TPIL lower than the authors' 10. Missing in older experiments: 0.
+    /// 40 / 80 steps gave IR-GAIL 0.22 / 0.67 / 0.84 / 1.01 / 0.83 at interpolation over six
+    /// seeds, while 40 left GAIL level and TPIL lower than the authors' 10; on IDPend 40 is
+    /// level with 10. Missing in older experiments: 0.
     #[serde(default)]
     pub latent_disc_updates: usize,
 }
