@@ -256,17 +256,21 @@ struct ImitationInfo {
     disc: DiscConfig,
 }
 
+/// The result of the finished run in `out` (a readable `result.json`), if there is one.
+pub fn finished(out: &Path) -> Option<RunResult> {
+    let text = std::fs::read_to_string(out.join("result.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
 /// Trains (or resumes, or finds finished) the run of `args`; `parent` is advanced by the
 /// environment steps taken (the experiment's overall bar).
 pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResult> {
     let result_path = args.out.join("result.json");
-    if let Ok(text) = std::fs::read_to_string(&result_path) {
-        if let Ok(r) = serde_json::from_str::<RunResult>(&text) {
-            if let Some(p) = parent {
-                p.inc(r.steps);
-            }
-            return Ok(r);
+    if let Some(r) = finished(&args.out) {
+        if let Some(p) = parent {
+            p.inc(r.steps);
         }
+        return Ok(r);
     }
     let started = Instant::now();
     let config = args.robot.robot_config()?;

@@ -112,14 +112,11 @@ pub fn train(
     if tries == 1 {
         return imitate::train(args, parent);
     }
-    let done = args.out.join("result.json");
-    if let Ok(text) = std::fs::read_to_string(&done) {
-        if let Ok(r) = serde_json::from_str::<RunResult>(&text) {
-            if let Some(p) = parent {
-                p.inc(r.steps * tries as u64);
-            }
-            return Ok(r);
+    if let Some(r) = imitate::finished(&args.out) {
+        if let Some(p) = parent {
+            p.inc(r.steps * tries as u64);
         }
+        return Ok(r);
     }
     let mut record = Vec::with_capacity(tries);
     let mut results = Vec::with_capacity(tries);
@@ -163,7 +160,7 @@ pub fn train(
     )?;
     let result = results.swap_remove(chosen);
     irgail_learn::checkpoint::write_atomic(
-        &done,
+        &args.out.join("result.json"),
         serde_json::to_string_pretty(&result)?.as_bytes(),
     )?;
     Ok(result)

@@ -94,11 +94,6 @@ impl Method {
             },
         }
     }
-
-    /// Classes of the domain head for demonstrations from `experts` robots (0: no head).
-    pub fn domains(self, experts: usize) -> usize {
-        self.spec().domains(experts)
-    }
 }
 
 impl std::fmt::Display for Method {
@@ -129,8 +124,8 @@ mod tests {
         }
         assert_eq!("IR-GAIL".parse::<Method>().unwrap(), Method::Irgail);
         assert!("bc".parse::<Method>().is_err());
-        assert_eq!(Method::Tpil.domains(4), 5);
-        assert_eq!(Method::Gail.domains(4), 0);
+        assert_eq!(Method::Tpil.spec().domains(4), 5);
+        assert_eq!(Method::Gail.spec().domains(4), 0);
         assert_eq!(Method::Irgail.spec().features, Features::Latent);
         assert!(Method::Tpil.spec().negatives && !Method::Gail.spec().negatives);
         let confused = Method::Irgail.spec().with_domain_confusion();
