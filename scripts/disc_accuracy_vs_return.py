@@ -1,0 +1,52 @@
+#!/usr/bin/env python3
+"""How well a run's final discriminator accuracy predicts its true return, without a reward:
+for every run of the named experiment folders and variant, the mean of
+½(disc_expert_accuracy + disc_agent_accuracy) over the last 10 rows of its progress.csv against
+its result.json return; prints Spearman's ρ (ties broken by order) and the returns per
+accuracy band.
+
+    scripts/disc_accuracy_vs_return.py runs/ab/swk_default_irgail runs/ab/swk_disc_upd40 ... [--variant irgail]
+
+It needs full run folders: compact copies (scripts/keep_results.py) keep every 4th row.
+"""
+import argparse
+import csv
+import json
+import statistics as st
+from pathlib import Path
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("folders", nargs="+", type=Path)
+    ap.add_argument("--variant", default="irgail")
+    a = ap.parse_args()
+    rows = []
+    for folder in a.folders:
+        for res in sorted(folder.glob(f"runs/*/{a.variant}/seed_*/result.json")):
+            ret = json.loads(res.read_text())["return_mean"]
+            last = list(csv.DictReader(open(res.parent / "progress.csv")))[-10:]
+            acc = st.mean(
+                (float(r["disc_expert_accuracy"]) + float(r["disc_agent_accuracy"])) / 2 for r in last
+            )
+            rows.append((acc, ret))
+
+    def ranks(v):
+        r = [0] * len(v)
+        for k, i in enumerate(sorted(range(len(v)), key=lambda i: v[i])):
+            r[i] = k
+        return r
+
+    ra, rr = ranks([x[0] for x in rows]), ranks([x[1] for x in rows])
+    ma, mr = st.mean(ra), st.mean(rr)
+    cov = sum((x - ma) * (y - mr) for x, y in zip(ra, rr))
+    rho = cov / (sum((x - ma) ** 2 for x in ra) * sum((y - mr) ** 2 for y in rr)) ** 0.5
+    print(f"{len(rows)} runs, Spearman rho {rho:.3f}")
+    for lo, hi in [(0, 0.7), (0.7, 0.9), (0.9, 0.97), (0.97, 1.01)]:
+        sel = [r for acc, r in rows if lo <= acc < hi]
+        if sel:
+            print(f"accuracy {lo}-{hi}: {len(sel)} runs, return {min(sel):.0f} to {max(sel):.0f}")
+
+
+if __name__ == "__main__":
+    main()
