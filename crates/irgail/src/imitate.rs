@@ -63,8 +63,9 @@ pub struct ImitateArgs {
     /// Output directory (a run already there is resumed).
     #[arg(long)]
     pub out: PathBuf,
-    /// PPO preset (default: the family's expert preset, see `experiment`).
-    #[arg(long, default_value = "default")]
+    /// PPO preset: family (the preset `experiment` gives the family's experts and learners:
+    /// swimmer for Swimmer, default elsewhere), default (CleanRL), fast or a robot name.
+    #[arg(long, default_value = FAMILY)]
     pub preset: String,
     /// PPO setting overrides, `field=value` (repeatable).
     #[arg(long = "set")]
@@ -127,6 +128,20 @@ pub struct RunResult {
 }
 
 /// Discriminator settings from `field=value` overrides.
+/// The name of `--preset`'s default, resolved per family by [`resolve_preset`].
+pub const FAMILY: &str = "family";
+
+/// `preset` with `family` replaced by the family's experiment preset
+/// ([`crate::experiment::budget::preset`]); run.json and the checkpoint record the resolved
+/// name, so a run started with `family` resumes with the preset it resolved to.
+pub fn resolve_preset(preset: &str, family: Family) -> &str {
+    if preset == FAMILY {
+        crate::experiment::budget::preset(family)
+    } else {
+        preset
+    }
+}
+
 pub fn disc_config(sets: &[String]) -> Result<DiscConfig> {
     let cfg: DiscConfig =
         crate::overrides::apply(&DiscConfig::default(), sets, "--disc", "discriminator")?;
@@ -278,7 +293,8 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
     let config = args.robot.robot_config()?;
     let family = config.family();
     let obs = args.robot.obs;
-    let base = irgail_learn::ppo::PpoConfig::preset(&args.preset)?;
+    let preset = resolve_preset(&args.preset, family).to_string();
+    let base = irgail_learn::ppo::PpoConfig::preset(&preset)?;
     let cfg = crate::train_expert::ppo_config(base, None, &args.sets)?;
     let disc_cfg = disc_config(&args.disc_sets)?;
     let (demos, header) = load_data(&args.data.join("demos.safetensors"), family, obs)?;
@@ -339,7 +355,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
     let run = RunInfo {
         robot: config.clone(),
         obs,
-        preset: args.preset.clone(),
+        preset,
         seed: args.seed,
         total_steps: args.steps,
         code_version: code_version(),
@@ -522,4 +538,26 @@ pub fn run(args: &ImitateArgs) -> Result<()> {
         args.out.join("result.json").display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use irgail_learn::ppo::PpoConfig;
+
+    #[test]
+    fn family_preset_is_the_experiments_and_named_presets_pass_through() {
+        // Swimmer's learners need rl-zoo's γ 0.9999 (CleanRL's 0.99 does not learn the gait).
+        let swimmer = PpoConfig::preset(resolve_preset(FAMILY, Family::Swimmer)).unwrap();
+        assert_eq!(swimmer.gamma, 0.9999);
+        let hopper = PpoConfig::preset(resolve_preset(FAMILY, Family::Hopper)).unwrap();
+        assert_eq!(hopper.gamma, 0.99);
+        for f in Family::ALL {
+            assert_eq!(
+                resolve_preset(FAMILY, f),
+                crate::experiment::budget::preset(f)
+            );
+            assert_eq!(resolve_preset("fast", f), "fast");
+        }
+    }
 }
