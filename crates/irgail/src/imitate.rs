@@ -127,13 +127,12 @@ pub struct RunResult {
     pub code_version: String,
 }
 
-/// Discriminator settings from `field=value` overrides.
 /// The name of `--preset`'s default, resolved per family by [`resolve_preset`].
 pub const FAMILY: &str = "family";
 
 /// `preset` with `family` replaced by the family's experiment preset
-/// ([`crate::experiment::budget::preset`]); run.json and the checkpoint record the resolved
-/// name, so a run started with `family` resumes with the preset it resolved to.
+/// ([`crate::experiment::budget::preset`]); the checkpoint records the resolved name, so a
+/// run started with `family` resumes with the preset it resolved to.
 pub fn resolve_preset(preset: &str, family: Family) -> &str {
     if preset == FAMILY {
         crate::experiment::budget::preset(family)
@@ -142,6 +141,7 @@ pub fn resolve_preset(preset: &str, family: Family) -> &str {
     }
 }
 
+/// Discriminator settings from `field=value` overrides.
 pub fn disc_config(sets: &[String]) -> Result<DiscConfig> {
     let cfg: DiscConfig =
         crate::overrides::apply(&DiscConfig::default(), sets, "--disc", "discriminator")?;
