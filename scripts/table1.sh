@@ -6,6 +6,8 @@
 #
 #   scripts/table1.sh [COLUMN ...]     COLUMN: robot:obs[:--set k=v ...] (default: all eight)
 #   IRGAIL_BIN (target/release/irgail), IRGAIL_BUDGET (small), IRGAIL_JOBS (2), IRGAIL_TAG
+#   In the background at low priority: setsid nohup bash -c 'echo 19 > /proc/self/autogroup;
+#   exec scripts/table1.sh ...' (setsid starts a new autogroup, so its niceness is set inside).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bin=${IRGAIL_BIN:-target/release/irgail}
