@@ -1,7 +1,8 @@
 //! `irgail train-repr`: the invariant representation module on a dataset from `irgail collect`.
 //!
 //! The output directory holds `losses.csv` (every step: total loss, each term, both MI
-//! estimates, and with `c_adversary` the adversarial probes' errors, NaN without), `checkpoint.{safetensors,json}` (every `--checkpoint-every` steps, atomically;
+//! estimates, with `c_adversary` the adversarial probes' errors and with `hsic` HSIC(μ, c) of
+//! each code, NaN without), `checkpoint.{safetensors,json}` (every `--checkpoint-every` steps, atomically;
 //! restarted with the same options a killed run resumes from it, the CSV cut back to its step),
 //! and at the end `repr.{safetensors,json}` and `invariance.json` (the held-out report).
 use crate::csv_log;
@@ -148,8 +149,14 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
             } else {
                 format!("  P err s {:.3} a {:.3}", l.probe_state, l.probe_action)
             };
+            let hsic = |v: f64| if v.is_nan() { "-".into() } else { format!("{v:.4}") };
+            let hsic = if l.hsic_state.is_nan() && l.hsic_action.is_nan() {
+                String::new()
+            } else {
+                format!("  HSIC s {} a {}", hsic(l.hsic_state), hsic(l.hsic_action))
+            };
             bar.set_message(format!(
-                "rec {:.3}  dyn {:.3}  I(z_s;c) {:.3}{probe}",
+                "rec {:.3}  dyn {:.3}  I(z_s;c) {:.3}{probe}{hsic}",
                 l.rec_state, l.dynamics, l.mi_state
             ));
         }

@@ -80,9 +80,17 @@ pub struct ReprConfig {
     /// probe's shape).
     #[serde(default = "adversary_hidden")]
     pub adversary_hidden: Vec<usize>,
+    /// λ_hsic, weight of the kernel independence penalty HSIC(μ, c) on the posterior means, on
+    /// MINE's rows (`repr::hsic`; a labelled deviation, not in the paper). 0 (the default, and
+    /// what a checkpoint without it means) turns it off.
+    #[serde(default)]
+    pub hsic: f64,
+    /// Which means the HSIC penalty reads (`both` when missing).
+    #[serde(default = "AdversaryCodes::both")]
+    pub hsic_codes: AdversaryCodes,
 }
 
-/// Which posterior means the adversarial c-probes read.
+/// Which posterior means a penalty on the means (the adversarial c-probes, HSIC) reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AdversaryCodes {
@@ -196,6 +204,8 @@ impl Default for ReprConfig {
             c_adversary: 0.0,
             adversary_codes: AdversaryCodes::Both,
             adversary_hidden: adversary_hidden(),
+            hsic: 0.0,
+            hsic_codes: AdversaryCodes::Both,
         }
     }
 }
@@ -225,6 +235,7 @@ impl ReprConfig {
             ("lambda_recon", self.lambda_recon),
             ("dyn_weight_decay", self.dyn_weight_decay),
             ("c_adversary", self.c_adversary),
+            ("hsic", self.hsic),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(LearnError::config(f, v, "must be ≥ 0"));

@@ -66,6 +66,15 @@ impl ReprTrainer {
             }
         };
         let adv_s = confusion(&self.adv_s, &g.mean)?;
+        // HSIC(μ, c) on the MINE rows (`None` when off for this code).
+        let hsic = |state: bool, mean: &Tensor| -> Result<Option<Tensor>> {
+            if cfg.hsic > 0.0 && cfg.hsic_codes.covers(state) {
+                Ok(Some(super::hsic::graph(&mi_rows(mean)?, &c_mi)?))
+            } else {
+                Ok(None)
+            }
+        };
+        let hsic_s = hsic(true, &g.mean)?;
         let mut rng = Pcg32::seed_from_u64(seeds[1]);
         let z_s2 = m.encode_state(&s2, &c)?.sample(&mut rng)?;
         let rec_s2 = sq(&m.decode_state(&z_s2, &c)?, &s2)?;
@@ -78,14 +87,19 @@ impl ReprTrainer {
             .mine_a
             .eval(&mi_input(&z_a, &g.mean)?, &c_mi, &mut rng, false)?;
         let adv_a = confusion(&self.adv_a, &g.mean)?;
+        let hsic_a = hsic(false, &g.mean)?;
         let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
         let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
             + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?
                 + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?)?;
         let total = ((total + (&dynamics * cfg.lambda_dyn)?)?
             + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;
-        let total = (total + ((adv_s + adv_a)? * cfg.c_adversary)?)?;
+        let mut total = (total + ((adv_s + adv_a)? * cfg.c_adversary)?)?;
+        for h in [&hsic_s, &hsic_a].into_iter().flatten() {
+            total = (total + (h * cfg.hsic)?)?;
+        }
         let scalar = |t: &Tensor| -> Result<f64> { Ok(t.to_scalar::<f32>()? as f64) };
+        let hsic_value = |h: &Option<Tensor>| h.as_ref().map_or(Ok(f64::NAN), scalar);
         let value = scalar(&total)?;
         self.check_finite(value)?;
         let out = ReprLosses {
@@ -106,6 +120,8 @@ impl ReprTrainer {
             // The probes' readings come from the T steps after this one.
             probe_state: f64::NAN,
             probe_action: f64::NAN,
+            hsic_state: hsic_value(&hsic_s)?,
+            hsic_action: hsic_value(&hsic_a)?,
         };
         Ok((out, vec![total.backward()?]))
     }

@@ -36,21 +36,26 @@ impl ReprTrainer {
         let m = &self.model;
         let l_rec = cfg.lambda_recon;
         let positions = self.mine_positions(cfg.batch_per_robot);
-        let reg = |mine, adversary| Regularisers {
+        let reg = |mine, adversary, hsic| Regularisers {
             mine,
             adversary,
+            hsic,
             lambda_kl: cfg.lambda_kl,
             lambda_mi: cfg.lambda_disent,
             mi_gradient: cfg.mi_gradient,
             on_means: cfg.mine_input == MineInput::Mean,
             rows: positions.as_deref(),
         };
+        let hsic_on = |state: bool| (cfg.hsic > 0.0 && cfg.hsic_codes.covers(state)).then_some(cfg.hsic);
         let l_adv = cfg.c_adversary;
         let (adv_s, adv_a) = (
             self.adv_s.as_ref().map(|a| (a, l_adv)),
             self.adv_a.as_ref().map(|a| (a, l_adv)),
         );
-        let (reg_s, reg_a) = (reg(&mut self.mine_s, adv_s), reg(&mut self.mine_a, adv_a));
+        let (reg_s, reg_a) = (
+            reg(&mut self.mine_s, adv_s, hsic_on(true)),
+            reg(&mut self.mine_a, adv_a, hsic_on(false)),
+        );
         let (st, act) = (
             (&m.enc_s, &m.dec_s, cfg.z_state),
             (&m.enc_a, &m.dec_a, cfg.z_action),
@@ -108,6 +113,8 @@ impl ReprTrainer {
             // The probes' readings come from the T steps after this one.
             probe_state: f64::NAN,
             probe_action: f64::NAN,
+            hsic_state: bs.hsic,
+            hsic_action: ba.hsic,
         };
         Ok((out, vec![bs.grads, bs2.grads, ba.grads, coupling.grads]))
     }
@@ -127,6 +134,8 @@ struct HandBranch {
     kl_weight: f32,
     /// KL and MINE terms (state and action branches).
     reg: Option<(f64, MineTerms)>,
+    /// HSIC(μ, c) on MINE's rows (NaN without the penalty).
+    hsic: f64,
 }
 
 /// The KL and MINE terms of a branch (state and action): T, the weights, and whether MINE's
@@ -135,6 +144,8 @@ struct Regularisers<'a> {
     mine: &'a mut Mine,
     /// The adversarial c-probe on the means and its weight λ_adv (`None`: off).
     adversary: Option<(&'a Adversary, f64)>,
+    /// The weight λ_hsic of HSIC(μ, c) (`None`: off).
+    hsic: Option<f64>,
     lambda_kl: f64,
     lambda_mi: f64,
     mi_gradient: bool,
@@ -161,12 +172,13 @@ impl HandBranch {
         let mut grads = GradStore::default();
         let (rec, mut dz) = reconstruction(dec, (&post.z, c), x, b, rec_weight as f32, &mut grads)?;
         let mut value = rec_weight * rec;
-        let (mut kl_weight, mut terms, mut dmu) = (0.0, None, None);
+        let (mut kl_weight, mut terms, mut dmu, mut hsic) = (0.0, None, None, f64::NAN);
         if let Some(r) = reg {
             let kl = post.kl();
             // MINE's input: the sample (borrowed) or the means, on every row or on `r.rows`
             // (copied out only then): the default costs no copy on this per-step path.
-            let means = (r.on_means || r.adversary.is_some()).then(|| post.means());
+            let on_mu = r.adversary.is_some() || r.hsic.is_some();
+            let means = (r.on_means || on_mu).then(|| post.means());
             let code = match &means {
                 Some(m) if r.on_means => m,
                 _ => &post.z,
@@ -187,7 +199,7 @@ impl HandBranch {
                 };
                 scatter_add(target, d, r.rows, dim, r.lambda_mi as f32);
             }
-            if let (Some((adv, weight)), Some(mu)) = (r.adversary, &means) {
+            if let (true, Some(mu)) = (on_mu, &means) {
                 // The means on MINE's rows: MINE's own input when it reads the means.
                 let picked = (!r.on_means).then(|| pick(mu)).flatten();
                 let mu = if r.on_means {
@@ -195,10 +207,18 @@ impl HandBranch {
                 } else {
                     picked.as_deref().unwrap_or(mu)
                 };
-                let (v, d) = adv.confusion_terms(mu, cm, n, weight as f32)?;
                 let target = dmu.get_or_insert_with(|| vec![0.0f32; b * dim]);
-                scatter_add(target, &d, r.rows, dim, 1.0);
-                value += weight * v;
+                if let Some((adv, weight)) = r.adversary {
+                    let (v, d) = adv.confusion_terms(mu, cm, n, weight as f32)?;
+                    scatter_add(target, &d, r.rows, dim, 1.0);
+                    value += weight * v;
+                }
+                if let Some(weight) = r.hsic {
+                    let (v, d) = super::hsic::terms(mu, cm, n, weight as f32);
+                    scatter_add(target, &d, r.rows, dim, 1.0);
+                    value += weight * v;
+                    hsic = v;
+                }
             }
             value += r.lambda_kl * kl + r.lambda_mi * mi.surrogate;
             kl_weight = r.lambda_kl as f32;
@@ -213,6 +233,7 @@ impl HandBranch {
             rec,
             kl_weight,
             reg: terms,
+            hsic,
         })
     }
 

@@ -8,6 +8,7 @@ pub mod config;
 pub mod data;
 mod graph_step;
 mod hand_step;
+pub mod hsic;
 pub mod mine;
 pub mod model;
 pub mod probe;

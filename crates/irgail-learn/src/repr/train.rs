@@ -53,6 +53,11 @@ pub struct ReprLosses {
     pub probe_state: f64,
     /// The same for μ_a.
     pub probe_action: f64,
+    /// HSIC(μ_s, c) on the main step's MINE rows (`hsic > 0`; NaN without the penalty). Its
+    /// λ_hsic-weighted value is in `total`.
+    pub hsic_state: f64,
+    /// HSIC(μ_a, c), the same.
+    pub hsic_action: f64,
 }
 
 impl ReprLosses {
@@ -465,7 +470,8 @@ mod tests {
     /// stores) gives the loss and the gradient of the whole loss built as one candle graph,
     /// with and without the MI gradient, on one thread and on two, without L_dyn, with MINE
     /// on the random robots' rows only, on the means, with c scaled to its space, and with the
-    /// adversarial c-probes (on every row and on the random robots' rows).
+    /// adversarial c-probes (on every row and on the random robots' rows), and with the HSIC
+    /// penalty on the means.
     #[test]
     fn the_hand_step_is_the_graph_step() {
         let (all, rand) = (MineRows::All, MineRows::Random);
@@ -473,18 +479,22 @@ mod tests {
         let (batch, space) = (CScaling::Batch, CScaling::Space);
         let (both_codes, state_codes) = (AdversaryCodes::Both, AdversaryCodes::State);
         for (mi_gradient, threads, lambda_dyn, mine_rows, mine_input, c_scaling, adversary) in [
-            (true, 1, 5.0, all, sample, batch, (0.0, both_codes)),
-            (true, 2, 5.0, all, sample, batch, (0.0, both_codes)),
-            (false, 2, 5.0, all, sample, batch, (0.0, both_codes)),
-            (true, 2, 0.0, all, sample, batch, (0.0, both_codes)),
-            (true, 2, 5.0, rand, sample, batch, (0.0, both_codes)),
-            (true, 1, 5.0, all, mean, space, (0.0, both_codes)),
-            (true, 2, 5.0, rand, mean, space, (0.0, both_codes)),
-            (true, 2, 5.0, all, sample, batch, (3.0, both_codes)),
-            (false, 1, 5.0, rand, mean, batch, (3.0, both_codes)),
-            (true, 2, 5.0, rand, mean, batch, (3.0, state_codes)),
+            (true, 1, 5.0, all, sample, batch, (0.0, both_codes, 0.0)),
+            (true, 2, 5.0, all, sample, batch, (0.0, both_codes, 0.0)),
+            (false, 2, 5.0, all, sample, batch, (0.0, both_codes, 0.0)),
+            (true, 2, 0.0, all, sample, batch, (0.0, both_codes, 0.0)),
+            (true, 2, 5.0, rand, sample, batch, (0.0, both_codes, 0.0)),
+            (true, 1, 5.0, all, mean, space, (0.0, both_codes, 0.0)),
+            (true, 2, 5.0, rand, mean, space, (0.0, both_codes, 0.0)),
+            (true, 2, 5.0, all, sample, batch, (3.0, both_codes, 0.0)),
+            (false, 1, 5.0, rand, mean, batch, (3.0, both_codes, 0.0)),
+            (true, 2, 5.0, rand, mean, batch, (3.0, state_codes, 0.0)),
+            (true, 2, 5.0, all, sample, batch, (0.0, both_codes, 2.0)),
+            (true, 1, 5.0, rand, mean, batch, (0.0, state_codes, 2.0)),
+            (false, 2, 5.0, rand, sample, space, (0.0, both_codes, 2.0)),
+            (true, 2, 5.0, all, sample, batch, (3.0, both_codes, 2.0)),
         ] {
-            let (c_adversary, adversary_codes) = adversary;
+            let (c_adversary, adversary_codes, hsic) = adversary;
             let cfg = ReprConfig {
                 mi_gradient,
                 lambda_dyn,
@@ -493,6 +503,8 @@ mod tests {
                 c_scaling,
                 c_adversary,
                 adversary_codes,
+                hsic,
+                hsic_codes: adversary_codes,
                 ..ReprConfig::default()
             };
             let (data, info) = (robots(3), three_robots_info());
@@ -515,6 +527,13 @@ mod tests {
                     "loss terms {lh:?} vs {lg:?}"
                 );
             }
+            for (h, g) in [(lh.hsic_state, lg.hsic_state), (lh.hsic_action, lg.hsic_action)] {
+                assert!(
+                    (h.is_nan() && g.is_nan()) || (h - g).abs() < 1e-5 * (1.0 + g.abs()),
+                    "HSIC {h} vs {g}"
+                );
+            }
+            assert_eq!(lh.hsic_state.is_nan(), hsic == 0.0);
             let (gh, gg) = (
                 hand.opt.grads(&gh.iter().collect::<Vec<_>>()).unwrap(),
                 graph.opt.grads(&gg.iter().collect::<Vec<_>>()).unwrap(),
@@ -534,7 +553,7 @@ mod tests {
             }
             assert!(
                 worst < 1e-4,
-                "mi_gradient {mi_gradient}, λ2 {lambda_dyn}, {mine_rows:?}, {mine_input:?}, λ_adv {c_adversary}: worst relative gap {worst}"
+                "mi_gradient {mi_gradient}, λ2 {lambda_dyn}, {mine_rows:?}, {mine_input:?}, λ_adv {c_adversary}, λ_hsic {hsic}: worst relative gap {worst}"
             );
         }
     }
