@@ -149,7 +149,13 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
             } else {
                 format!("  P err s {:.3} a {:.3}", l.probe_state, l.probe_action)
             };
-            let hsic = |v: f64| if v.is_nan() { "-".into() } else { format!("{v:.4}") };
+            let hsic = |v: f64| {
+                if v.is_nan() {
+                    "-".into()
+                } else {
+                    format!("{v:.4}")
+                }
+            };
             let hsic = if l.hsic_state.is_nan() && l.hsic_action.is_nan() {
                 String::new()
             } else {

@@ -88,6 +88,25 @@ pub struct ReprConfig {
     /// Which means the HSIC penalty reads (`both` when missing).
     #[serde(default = "AdversaryCodes::both")]
     pub hsic_codes: AdversaryCodes,
+    /// The HSIC penalty's kernel on the codes (`coordinates` when missing).
+    #[serde(default = "HsicKernel::coordinates")]
+    pub hsic_kernel: HsicKernel,
+}
+
+/// The kernel on the codes of the HSIC penalty (`repr::hsic`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HsicKernel {
+    /// One Gaussian on the whole standardised code, bandwidth 2·dim.
+    Joint,
+    /// The mean over the code's coordinates of 1-d Gaussians, bandwidth 2 each.
+    Coordinates,
+}
+
+impl HsicKernel {
+    fn coordinates() -> Self {
+        HsicKernel::Coordinates
+    }
 }
 
 /// Which posterior means a penalty on the means (the adversarial c-probes, HSIC) reads.
@@ -206,6 +225,7 @@ impl Default for ReprConfig {
             adversary_hidden: adversary_hidden(),
             hsic: 0.0,
             hsic_codes: AdversaryCodes::Both,
+            hsic_kernel: HsicKernel::Coordinates,
         }
     }
 }

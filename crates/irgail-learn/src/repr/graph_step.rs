@@ -69,7 +69,11 @@ impl ReprTrainer {
         // HSIC(μ, c) on the MINE rows (`None` when off for this code).
         let hsic = |state: bool, mean: &Tensor| -> Result<Option<Tensor>> {
             if cfg.hsic > 0.0 && cfg.hsic_codes.covers(state) {
-                Ok(Some(super::hsic::graph(&mi_rows(mean)?, &c_mi)?))
+                Ok(Some(super::hsic::graph(
+                    &mi_rows(mean)?,
+                    &c_mi,
+                    cfg.hsic_kernel,
+                )?))
             } else {
                 Ok(None)
             }

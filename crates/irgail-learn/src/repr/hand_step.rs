@@ -2,7 +2,7 @@
 //! coupling term), on two threads when the trainer has two.
 use super::adversary::Adversary;
 use super::by_hand::{reconstruction, Codes, Coupling, Posterior};
-use super::config::MineInput;
+use super::config::{HsicKernel, MineInput};
 use super::data::{gather, Rows};
 use super::mine::{Mine, MineTerms};
 use super::train::ReprTrainer;
@@ -46,7 +46,9 @@ impl ReprTrainer {
             on_means: cfg.mine_input == MineInput::Mean,
             rows: positions.as_deref(),
         };
-        let hsic_on = |state: bool| (cfg.hsic > 0.0 && cfg.hsic_codes.covers(state)).then_some(cfg.hsic);
+        let hsic_on = |state: bool| {
+            (cfg.hsic > 0.0 && cfg.hsic_codes.covers(state)).then_some((cfg.hsic, cfg.hsic_kernel))
+        };
         let l_adv = cfg.c_adversary;
         let (adv_s, adv_a) = (
             self.adv_s.as_ref().map(|a| (a, l_adv)),
@@ -144,8 +146,8 @@ struct Regularisers<'a> {
     mine: &'a mut Mine,
     /// The adversarial c-probe on the means and its weight λ_adv (`None`: off).
     adversary: Option<(&'a Adversary, f64)>,
-    /// The weight λ_hsic of HSIC(μ, c) (`None`: off).
-    hsic: Option<f64>,
+    /// The weight λ_hsic of HSIC(μ, c) and its kernel (`None`: off).
+    hsic: Option<(f64, HsicKernel)>,
     lambda_kl: f64,
     lambda_mi: f64,
     mi_gradient: bool,
@@ -213,8 +215,8 @@ impl HandBranch {
                     scatter_add(target, &d, r.rows, dim, 1.0);
                     value += weight * v;
                 }
-                if let Some(weight) = r.hsic {
-                    let (v, d) = super::hsic::terms(mu, cm, n, weight as f32);
+                if let Some((weight, kernel)) = r.hsic {
+                    let (v, d) = super::hsic::terms(mu, cm, n, kernel, weight as f32);
                     scatter_add(target, &d, r.rows, dim, 1.0);
                     value += weight * v;
                     hsic = v;

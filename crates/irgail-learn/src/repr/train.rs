@@ -409,7 +409,7 @@ fn mine_robots(rows: MineRows, info: &DataInfo, train: &ReprData) -> Result<Opti
 
 #[cfg(test)]
 mod tests {
-    use super::super::config::AdversaryCodes;
+    use super::super::config::{AdversaryCodes, HsicKernel};
     use super::*;
     use candle_core::Tensor;
 
@@ -492,9 +492,16 @@ mod tests {
             (true, 2, 5.0, all, sample, batch, (0.0, both_codes, 2.0)),
             (true, 1, 5.0, rand, mean, batch, (0.0, state_codes, 2.0)),
             (false, 2, 5.0, rand, sample, space, (0.0, both_codes, 2.0)),
-            (true, 2, 5.0, all, sample, batch, (3.0, both_codes, 2.0)),
+            (true, 2, 5.0, all, mean, batch, (0.0, both_codes, -2.0)),
         ] {
-            let (c_adversary, adversary_codes, hsic) = adversary;
+            // A negative λ_hsic here: |λ| with the joint kernel (the default is `coordinates`).
+            let (c_adversary, adversary_codes, hsic): (f64, _, f64) = adversary;
+            let hsic_kernel = if hsic < 0.0 {
+                HsicKernel::Joint
+            } else {
+                HsicKernel::Coordinates
+            };
+            let hsic = hsic.abs();
             let cfg = ReprConfig {
                 mi_gradient,
                 lambda_dyn,
@@ -505,6 +512,7 @@ mod tests {
                 adversary_codes,
                 hsic,
                 hsic_codes: adversary_codes,
+                hsic_kernel,
                 ..ReprConfig::default()
             };
             let (data, info) = (robots(3), three_robots_info());
@@ -527,7 +535,10 @@ mod tests {
                     "loss terms {lh:?} vs {lg:?}"
                 );
             }
-            for (h, g) in [(lh.hsic_state, lg.hsic_state), (lh.hsic_action, lg.hsic_action)] {
+            for (h, g) in [
+                (lh.hsic_state, lg.hsic_state),
+                (lh.hsic_action, lg.hsic_action),
+            ] {
                 assert!(
                     (h.is_nan() && g.is_nan()) || (h - g).abs() < 1e-5 * (1.0 + g.abs()),
                     "HSIC {h} vs {g}"
