@@ -111,7 +111,10 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
             irgail_learn::checkpoint::load(&args.out, "checkpoint", &Device::Cpu)?;
         if meta["run"]["data"] != run["data"]
             || meta["run"]["seed"] != run["seed"]
-            || meta["trainer"]["cfg"] != serde_json::to_value(&cfg)?
+            // Compared as settings, not as JSON: a checkpoint from before a setting existed
+            // lacks its field, which reads as that setting's default.
+            || serde_json::from_value::<ReprConfig>(meta["trainer"]["cfg"].clone()).ok()
+                != Some(cfg.clone())
         {
             bail!(
                 "{} holds a different run; use another --out or the same options",

@@ -187,6 +187,40 @@ fn collect_writes_demonstrations_and_representation_data() {
         inv["r2_c_from_state"].as_f64().unwrap().is_finite()
             && inv["rec_state"].as_f64().unwrap() >= 0.0
     );
+    // With mine_rows=random the report also probes the random robots' held-out rows alone:
+    // fewer than all (the expert's are left out), and some.
+    let (all_rows, random_rows) = (
+        inv["holdout_transitions"].as_u64().unwrap(),
+        inv["random_rows"]["transitions"].as_u64().unwrap(),
+    );
+    assert!(
+        0 < random_rows && random_rows < all_rows,
+        "{random_rows} of {all_rows}"
+    );
+    assert!(inv["random_rows"]["r2_c_from_mean_z_state"]
+        .as_f64()
+        .unwrap()
+        .is_finite());
+    // A checkpoint written before a setting existed (its field missing) resumes as that
+    // setting's default; a different value of it is refused.
+    let ck = rep.join("checkpoint.json");
+    let mut meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
+    let cfg = meta["trainer"]["cfg"].as_object_mut().unwrap();
+    for field in ["hsic", "hsic_codes", "hsic_kernel"] {
+        assert!(cfg.remove(field).is_some(), "{field} in the checkpoint");
+    }
+    std::fs::write(&ck, serde_json::to_string(&meta).unwrap()).unwrap();
+    let o = irgail(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let changed = [&args[..], &["--set", "hsic=1"]].concat();
+    let o = irgail(&changed);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("holds a different run"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     // c was scaled to the family's space: lower bounds to 0, ranges to 1.
     let repr_meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(rep.join("repr.json")).unwrap()).unwrap();

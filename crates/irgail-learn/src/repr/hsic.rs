@@ -5,9 +5,11 @@
 //! with Gaussian kernels K_ij = exp(−‖μ̃_i − μ̃_j‖² / h_z) on the batch-standardised means μ̃ and
 //! L_ij = exp(−‖c_i − c_j‖² / h_c) on the (scaled) configurations, K̃ and L̃ their copies with
 //! zero diagonals. Not the biased tr(KHLH)/n² (Gretton et al. 2005): its expectation under
-//! independence is a positive O(1/n) that shrinks as the codes bunch together, so descending
-//! it empties the codes (seen: at λ 1000 the action code went to the prior, action
-//! reconstruction 1.05, while the biased value sat at its floor, 5e-4 on 384 rows).
+//! independence is a positive O(1/n) that shrinks as the codes bunch together, so its gradient
+//! rewards bunching whatever the dependence (its value sat at that floor, 5e-4 on 384 rows,
+//! while at λ 1000 the action code went to the prior). The unbiased estimate has no such
+//! floor; at λ 1000 it emptied the action code too for the first ~1000 steps, so the weight,
+//! not only the estimator, does that (docs/results.md, "HSIC on the means").
 //!
 //! Why beside MINE and the adversarial probe: HSIC is a closed-form statistic of the batch,
 //! with no critic network to fit. MINE's critic, on 24 rows per robot, under-read the
@@ -25,7 +27,8 @@
 //! additive kernel, so the estimate is the mean of the coordinates' own HSICs): on 17
 //! standardised dimensions the joint kernel's bandwidth of 34 makes a shift of one deviation in
 //! one coordinate change K by e^(−1/34), so it barely sees dependence carried by a few
-//! coordinates.
+//! coordinates. The additive kernel is not characteristic: it sees each coordinate's own
+//! dependence on c, not dependence carried only by combinations of coordinates.
 use super::config::HsicKernel;
 use super::model::Standardizer;
 use crate::Result;

@@ -6,6 +6,7 @@
 //! held-out transitions and scored on the other half by R² = 1 − SSE/SST, averaged over the
 //! configuration's dimensions (those that vary). R² near 0: the features carry no recoverable
 //! information about c; near 1: c can be read off.
+use super::data::gather;
 use super::model::Standardizer;
 use super::train::ReprTrainer;
 use crate::adam::Adam;
@@ -158,6 +159,28 @@ pub struct InvarianceReport {
     pub r2_state_from_z_state_per_dim: Vec<Option<f64>>,
     /// The same probe from the mean encodings μ_s (what `imitate --latent mean` feeds it).
     pub r2_state_from_mean_z_state_per_dim: Vec<Option<f64>>,
+    /// The c-probes on the held-out rows of the random-policy robots only (with
+    /// `mine_rows = random`; absent otherwise): the rows the disentangle term sees, where c is
+    /// independent of behaviour. On every row the probe also reads which expert a row comes
+    /// from (each expert robot's rows are its own gait), which that term leaves in the codes by
+    /// design.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub random_rows: Option<RandomRowsReport>,
+}
+
+/// [`InvarianceReport::random_rows`].
+#[derive(Debug, Clone, Serialize)]
+pub struct RandomRowsReport {
+    /// Held-out transitions of the random-policy robots.
+    pub transitions: usize,
+    /// Probe R² for c from μ_s on those rows.
+    pub r2_c_from_mean_z_state: f64,
+    /// Probe R² for c from μ_a on those rows.
+    pub r2_c_from_mean_z_action: f64,
+    /// Probe R² for c from sampled z_s on those rows.
+    pub r2_c_from_z_state: f64,
+    /// Probe R² for c from the raw state on those rows.
+    pub r2_c_from_state: f64,
 }
 
 /// Measures the trainer's current representation on its held-out data.
@@ -194,6 +217,21 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     let za = flat(&m.encode_action(&a, &c)?.sample(&mut rng)?)?;
     let cv = flat(&c)?;
     let (od, ad, cd) = h.dims;
+    let random_rows = match random_holdout_rows(tr) {
+        None => None,
+        Some(r) => {
+            let (ms_v, ma_v) = (flat(&ms)?, flat(&ma)?);
+            let (zd, ad2) = (m.cfg.z_state, m.cfg.z_action);
+            let (cr, sub) = (gather(&cv, cd, &r), |v: &[f32], w: usize| gather(v, w, &r));
+            Some(RandomRowsReport {
+                transitions: r.len(),
+                r2_c_from_mean_z_state: probe_r2(&sub(&ms_v, zd), zd, &cr, cd, seed + 8)?,
+                r2_c_from_mean_z_action: probe_r2(&sub(&ma_v, ad2), ad2, &cr, cd, seed + 9)?,
+                r2_c_from_z_state: probe_r2(&sub(&zs, zd), zd, &cr, cd, seed + 10)?,
+                r2_c_from_state: probe_r2(&sub(&h.s, od), od, &cr, cd, seed + 11)?,
+            })
+        }
+    };
     Ok(InvarianceReport {
         holdout_transitions: rows.len(),
         rec_state: sq(&s_hat, &s)?,
@@ -215,7 +253,31 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
             od,
             seed + 7,
         )?,
+        random_rows,
     })
+}
+
+/// The held-out rows (positions in `tr.holdout`) of the robots the disentangle term sees, where
+/// that is not every robot (`mine_rows = random`); `None` otherwise.
+fn random_holdout_rows(tr: &ReprTrainer) -> Option<Vec<usize>> {
+    let mask = tr.mine_robots.as_ref()?;
+    let ids: Vec<u32> = tr
+        .train
+        .robot_ids
+        .iter()
+        .zip(mask)
+        .filter(|(_, &m)| m)
+        .map(|(&id, _)| id)
+        .collect();
+    let h = &tr.holdout;
+    let rows: Vec<usize> = h
+        .robot_ids
+        .iter()
+        .zip(&h.by_robot)
+        .filter(|(id, _)| ids.contains(id))
+        .flat_map(|(_, rows)| rows.iter().copied())
+        .collect();
+    (!rows.is_empty()).then_some(rows)
 }
 
 #[cfg(test)]
