@@ -111,16 +111,7 @@ impl Adversary {
     /// the path for non-CPU devices): `mu [B, dz]`, `c [B, dc]`.
     pub(super) fn confusion(&self, mu: &Tensor, c: &Tensor) -> Result<Tensor> {
         let mean = c.mean_keepdim(0)?;
-        let m = mu.mean_keepdim(0)?.detach();
-        let centred = mu.broadcast_sub(&m)?;
-        // Standardizer's deviation, floored at 1e-3.
-        let std = centred
-            .detach()
-            .sqr()?
-            .mean_keepdim(0)?
-            .sqrt()?
-            .maximum(1e-3)?;
-        let x = centred.broadcast_div(&std)?;
+        let x = super::model::standardised_graph(mu)?;
         let d = self.net.forward(&x)?.broadcast_sub(&mean)?;
         Ok((d.sqr()?.sum(1)?.mean_all()? * 0.5)?)
     }

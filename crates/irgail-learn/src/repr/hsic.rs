@@ -171,16 +171,7 @@ pub(super) fn graph(mu: &Tensor, c: &Tensor, kernel: HsicKernel) -> Result<Tenso
         (n, n),
         dev,
     )?;
-    // Standardizer's statistics, held constant, deviation floored at 1e-3.
-    let m = mu.mean_keepdim(0)?.detach();
-    let centred = mu.broadcast_sub(&m)?;
-    let std = centred
-        .detach()
-        .sqr()?
-        .mean_keepdim(0)?
-        .sqrt()?
-        .maximum(1e-3)?;
-    let x = centred.broadcast_div(&std)?;
+    let x = super::model::standardised_graph(mu)?;
     // Differences, not ‖x_i‖² + ‖x_j‖² − 2x_i·x_j: that form cancels in f32.
     let diff = x.unsqueeze(1)?.broadcast_sub(&x.unsqueeze(0)?)?;
     let k = match kernel {

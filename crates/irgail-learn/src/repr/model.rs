@@ -55,6 +55,21 @@ impl Standardizer {
     }
 }
 
+/// [`Standardizer::fit`] then [`Standardizer::apply`] on a batch `[rows, dim]` as a candle
+/// graph, the statistics held constant (no gradient flows through them; deviation floored at
+/// 1e-3): how the penalties on the means (`adversary`, `hsic`) read the codes.
+pub(crate) fn standardised_graph(mu: &Tensor) -> Result<Tensor> {
+    let m = mu.mean_keepdim(0)?.detach();
+    let centred = mu.broadcast_sub(&m)?;
+    let std = centred
+        .detach()
+        .sqr()?
+        .mean_keepdim(0)?
+        .sqrt()?
+        .maximum(1e-3)?;
+    Ok(centred.broadcast_div(&std)?)
+}
+
 /// The representation module's networks.
 pub struct ReprModel {
     /// Settings.
