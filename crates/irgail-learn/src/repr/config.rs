@@ -81,7 +81,8 @@ pub struct ReprConfig {
     #[serde(default = "adversary_hidden")]
     pub adversary_hidden: Vec<usize>,
     /// λ_hsic, weight of the kernel independence penalty HSIC(μ, c) on the posterior means, on
-    /// MINE's rows (`repr::hsic`; a labelled deviation, not in the paper). 0 (the default, and
+    /// the main step's rows that the disentangle term sees (`batch_per_robot` from each of
+    /// those robots; `repr::hsic`; a labelled deviation, not in the paper). 0 (the default, and
     /// what a checkpoint without it means) turns it off.
     #[serde(default)]
     pub hsic: f64,
