@@ -235,6 +235,11 @@ impl Default for ReprConfig {
 pub const MINE_ACTIVATION: Activation = Activation::Elu;
 
 impl ReprConfig {
+    /// The HSIC penalty's weight and kernel on the state (`true`) or action code, where it is on.
+    pub fn hsic_on(&self, state: bool) -> Option<(f64, HsicKernel)> {
+        (self.hsic > 0.0 && self.hsic_codes.covers(state)).then_some((self.hsic, self.hsic_kernel))
+    }
+
     /// Checks every value.
     pub fn validate(&self) -> Result<()> {
         let at_least_one = [

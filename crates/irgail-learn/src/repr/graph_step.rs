@@ -68,15 +68,9 @@ impl ReprTrainer {
         let adv_s = confusion(&self.adv_s, &g.mean)?;
         // HSIC(μ, c) on the MINE rows (`None` when off for this code).
         let hsic = |state: bool, mean: &Tensor| -> Result<Option<Tensor>> {
-            if cfg.hsic > 0.0 && cfg.hsic_codes.covers(state) {
-                Ok(Some(super::hsic::graph(
-                    &mi_rows(mean)?,
-                    &c_mi,
-                    cfg.hsic_kernel,
-                )?))
-            } else {
-                Ok(None)
-            }
+            cfg.hsic_on(state)
+                .map(|(_, kernel)| super::hsic::graph(&mi_rows(mean)?, &c_mi, kernel))
+                .transpose()
         };
         let hsic_s = hsic(true, &g.mean)?;
         let mut rng = Pcg32::seed_from_u64(seeds[1]);

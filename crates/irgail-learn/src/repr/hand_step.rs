@@ -46,17 +46,14 @@ impl ReprTrainer {
             on_means: cfg.mine_input == MineInput::Mean,
             rows: positions.as_deref(),
         };
-        let hsic_on = |state: bool| {
-            (cfg.hsic > 0.0 && cfg.hsic_codes.covers(state)).then_some((cfg.hsic, cfg.hsic_kernel))
-        };
         let l_adv = cfg.c_adversary;
         let (adv_s, adv_a) = (
             self.adv_s.as_ref().map(|a| (a, l_adv)),
             self.adv_a.as_ref().map(|a| (a, l_adv)),
         );
         let (reg_s, reg_a) = (
-            reg(&mut self.mine_s, adv_s, hsic_on(true)),
-            reg(&mut self.mine_a, adv_a, hsic_on(false)),
+            reg(&mut self.mine_s, adv_s, cfg.hsic_on(true)),
+            reg(&mut self.mine_a, adv_a, cfg.hsic_on(false)),
         );
         let (st, act) = (
             (&m.enc_s, &m.dec_s, cfg.z_state),

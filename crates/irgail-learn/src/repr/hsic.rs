@@ -6,7 +6,7 @@
 //! L_ij = exp(−‖c_i − c_j‖² / h_c) on the (scaled) configurations, K̃ and L̃ their copies with
 //! zero diagonals. Not the biased tr(KHLH)/n² (Gretton et al. 2005): its expectation under
 //! independence is a positive O(1/n) that shrinks as the codes bunch together, so its gradient
-//! rewards bunching whatever the dependence (its value sat at that floor, 5e-4 on ≈ 430 rows,
+//! rewards bunching whatever the dependence (its value sat at that floor, 5e-4 on 816 rows,
 //! while at λ 1000 the action code went to the prior). The unbiased estimate has no such
 //! floor; at λ 1000 it emptied the action code too for the first ~1000 steps, so the weight,
 //! not only the estimator, does that (docs/results.md, "HSIC on the means").

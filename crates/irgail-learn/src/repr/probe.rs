@@ -216,11 +216,11 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     let zs = flat(&m.encode_state(&s, &c)?.sample(&mut rng)?)?;
     let za = flat(&m.encode_action(&a, &c)?.sample(&mut rng)?)?;
     let cv = flat(&c)?;
+    let (ms_v, ma_v) = (flat(&ms)?, flat(&ma)?);
     let (od, ad, cd) = h.dims;
     let random_rows = match random_holdout_rows(tr) {
         None => None,
         Some(r) => {
-            let (ms_v, ma_v) = (flat(&ms)?, flat(&ma)?);
             let (zd, ad2) = (m.cfg.z_state, m.cfg.z_action);
             let (cr, sub) = (gather(&cv, cd, &r), |v: &[f32], w: usize| gather(v, w, &r));
             Some(RandomRowsReport {
@@ -241,13 +241,13 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
         dynamics: sq(&m.dynamics(&ms, &ma)?, &ms2)?,
         r2_c_from_z_state: probe_r2(&zs, m.cfg.z_state, &cv, cd, seed)?,
         r2_c_from_z_action: probe_r2(&za, m.cfg.z_action, &cv, cd, seed + 1)?,
-        r2_c_from_mean_z_state: probe_r2(&flat(&ms)?, m.cfg.z_state, &cv, cd, seed + 4)?,
-        r2_c_from_mean_z_action: probe_r2(&flat(&ma)?, m.cfg.z_action, &cv, cd, seed + 5)?,
+        r2_c_from_mean_z_state: probe_r2(&ms_v, m.cfg.z_state, &cv, cd, seed + 4)?,
+        r2_c_from_mean_z_action: probe_r2(&ma_v, m.cfg.z_action, &cv, cd, seed + 5)?,
         r2_c_from_state: probe_r2(&h.s, od, &cv, cd, seed + 2)?,
         r2_c_from_action: probe_r2(&h.a, ad, &cv, cd, seed + 3)?,
         r2_state_from_z_state_per_dim: probe_r2_per_dim(&zs, m.cfg.z_state, &h.s, od, seed + 6)?,
         r2_state_from_mean_z_state_per_dim: probe_r2_per_dim(
-            &flat(&ms)?,
+            &ms_v,
             m.cfg.z_state,
             &h.s,
             od,

@@ -477,31 +477,26 @@ mod tests {
         let (all, rand) = (MineRows::All, MineRows::Random);
         let (sample, mean) = (MineInput::Sample, MineInput::Mean);
         let (batch, space) = (CScaling::Batch, CScaling::Space);
-        let (both_codes, state_codes) = (AdversaryCodes::Both, AdversaryCodes::State);
+        let (both, st) = (AdversaryCodes::Both, AdversaryCodes::State);
+        // The HSIC kernels: additive (per coordinate) and joint.
+        let (ad, jt) = (HsicKernel::Coordinates, HsicKernel::Joint);
         for (mi_gradient, threads, lambda_dyn, mine_rows, mine_input, c_scaling, adversary) in [
-            (true, 1, 5.0, all, sample, batch, (0.0, both_codes, 0.0)),
-            (true, 2, 5.0, all, sample, batch, (0.0, both_codes, 0.0)),
-            (false, 2, 5.0, all, sample, batch, (0.0, both_codes, 0.0)),
-            (true, 2, 0.0, all, sample, batch, (0.0, both_codes, 0.0)),
-            (true, 2, 5.0, rand, sample, batch, (0.0, both_codes, 0.0)),
-            (true, 1, 5.0, all, mean, space, (0.0, both_codes, 0.0)),
-            (true, 2, 5.0, rand, mean, space, (0.0, both_codes, 0.0)),
-            (true, 2, 5.0, all, sample, batch, (3.0, both_codes, 0.0)),
-            (false, 1, 5.0, rand, mean, batch, (3.0, both_codes, 0.0)),
-            (true, 2, 5.0, rand, mean, batch, (3.0, state_codes, 0.0)),
-            (true, 2, 5.0, all, sample, batch, (0.0, both_codes, 2.0)),
-            (true, 1, 5.0, rand, mean, batch, (0.0, state_codes, 2.0)),
-            (false, 2, 5.0, rand, sample, space, (0.0, both_codes, 2.0)),
-            (true, 2, 5.0, all, mean, batch, (0.0, both_codes, -2.0)),
+            (true, 1, 5.0, all, sample, batch, (0.0, both, 0.0, ad)),
+            (true, 2, 5.0, all, sample, batch, (0.0, both, 0.0, ad)),
+            (false, 2, 5.0, all, sample, batch, (0.0, both, 0.0, ad)),
+            (true, 2, 0.0, all, sample, batch, (0.0, both, 0.0, ad)),
+            (true, 2, 5.0, rand, sample, batch, (0.0, both, 0.0, ad)),
+            (true, 1, 5.0, all, mean, space, (0.0, both, 0.0, ad)),
+            (true, 2, 5.0, rand, mean, space, (0.0, both, 0.0, ad)),
+            (true, 2, 5.0, all, sample, batch, (3.0, both, 0.0, ad)),
+            (false, 1, 5.0, rand, mean, batch, (3.0, both, 0.0, ad)),
+            (true, 2, 5.0, rand, mean, batch, (3.0, st, 0.0, ad)),
+            (true, 2, 5.0, all, sample, batch, (0.0, both, 2.0, ad)),
+            (true, 1, 5.0, rand, mean, batch, (0.0, st, 2.0, ad)),
+            (false, 2, 5.0, rand, sample, space, (0.0, both, 2.0, ad)),
+            (true, 2, 5.0, all, mean, batch, (0.0, both, 2.0, jt)),
         ] {
-            // A negative λ_hsic here: |λ| with the joint kernel (the default is `coordinates`).
-            let (c_adversary, adversary_codes, hsic): (f64, _, f64) = adversary;
-            let hsic_kernel = if hsic < 0.0 {
-                HsicKernel::Joint
-            } else {
-                HsicKernel::Coordinates
-            };
-            let hsic = hsic.abs();
+            let (c_adversary, adversary_codes, hsic, hsic_kernel) = adversary;
             let cfg = ReprConfig {
                 mi_gradient,
                 lambda_dyn,
