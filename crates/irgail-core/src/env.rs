@@ -74,6 +74,20 @@ pub trait Env: Send {
     fn act_dim(&self) -> usize {
         self.action_space().dim()
     }
+    /// Everything the env's future depends on (simulation state, random generator, step count,
+    /// current observation), as JSON, so that a checkpoint can resume a run bit for bit; `None`
+    /// for an env that cannot (a resumed run then starts fresh episodes).
+    fn snapshot(&self) -> Option<serde_json::Value> {
+        None
+    }
+    /// Puts the env back into the state of a [`Env::snapshot`] taken from an env of the same
+    /// configuration; returns its current observation.
+    fn restore(&mut self, snapshot: &serde_json::Value) -> Result<Vec<f64>, EnvError> {
+        let _ = snapshot;
+        Err(EnvError::Snapshot(
+            "this environment keeps no snapshots".into(),
+        ))
+    }
 }
 
 impl<E: Env + ?Sized> Env for Box<E> {
@@ -88,5 +102,11 @@ impl<E: Env + ?Sized> Env for Box<E> {
     }
     fn step(&mut self, action: &[f64]) -> Result<Step, EnvError> {
         (**self).step(action)
+    }
+    fn snapshot(&self) -> Option<serde_json::Value> {
+        (**self).snapshot()
+    }
+    fn restore(&mut self, snapshot: &serde_json::Value) -> Result<Vec<f64>, EnvError> {
+        (**self).restore(snapshot)
     }
 }

@@ -60,6 +60,9 @@ pub enum EnvError {
         /// (obs, act) of env `index`.
         got: (usize, usize),
     },
+    /// A snapshot ([`crate::Env::snapshot`]) that does not fit the environment it is restored into.
+    #[error("cannot restore the environment's snapshot: {0}")]
+    Snapshot(String),
     /// Anything else the backend reports (e.g. a model that does not compile).
     #[error("{0}")]
     Backend(String),

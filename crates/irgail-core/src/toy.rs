@@ -3,6 +3,17 @@ use crate::error::check_action;
 use crate::{BoxSpace, Env, EnvError, RewardTerm, Step, StepInfo};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use serde::{Deserialize, Serialize};
+
+/// What [`PointMass::snapshot`](Env::snapshot) saves. The generator is kept as its JSON text:
+/// its 128-bit words do not fit a JSON value's numbers.
+#[derive(Serialize, Deserialize)]
+struct PointMassSnapshot {
+    x: f64,
+    v: f64,
+    t: usize,
+    rng: String,
+}
 
 /// A 1-D point mass to be brought to and kept at the origin.
 ///
@@ -86,5 +97,17 @@ impl Env for PointMass {
                 unstable: false,
             },
         })
+    }
+    fn snapshot(&self) -> Option<serde_json::Value> {
+        let rng = serde_json::to_string(&self.rng).expect("a PCG state serialises");
+        let (x, v, t) = (self.x, self.v, self.t);
+        serde_json::to_value(PointMassSnapshot { x, v, t, rng }).ok()
+    }
+    fn restore(&mut self, snapshot: &serde_json::Value) -> Result<Vec<f64>, EnvError> {
+        let bad = |e: serde_json::Error| EnvError::Snapshot(format!("point mass: {e}"));
+        let s: PointMassSnapshot = serde_json::from_value(snapshot.clone()).map_err(bad)?;
+        self.rng = serde_json::from_str(&s.rng).map_err(bad)?;
+        (self.x, self.v, self.t) = (s.x, s.v, s.t);
+        Ok(vec![self.x, self.v])
     }
 }

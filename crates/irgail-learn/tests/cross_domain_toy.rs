@@ -110,7 +110,7 @@ fn irgail_imitates_other_motors_experts_through_the_invariant_codes() {
         &Device::Cpu,
     )
     .unwrap();
-    let mut im = Imitator::new(learner(), disc, feat, &demos, None, vec![1.0], 0, Ok(1)).unwrap();
+    let mut im = Imitator::new(learner(), disc, feat, &demos, None, vec![1.0], 0, 1, None).unwrap();
     while !im.ppo.finished() {
         im.iteration().unwrap();
     }
@@ -147,7 +147,8 @@ fn tpil_imitates_other_motors_experts_on_the_point_mass() {
         Some(&negatives),
         vec![1.0],
         2,
-        Ok(1),
+        1,
+        None,
     )
     .unwrap();
     let mut domain_loss = Vec::new();

@@ -38,7 +38,7 @@ fn gail_imitates_a_pd_controller_on_the_point_mass() {
         obs_dim: 2,
         act_dim: 1,
     };
-    let mut im = Imitator::new(ppo, disc, feat, &demos, None, vec![], 0, Ok(1)).unwrap();
+    let mut im = Imitator::new(ppo, disc, feat, &demos, None, vec![], 0, 1, None).unwrap();
     while !im.ppo.finished() {
         im.iteration().unwrap();
     }

@@ -177,3 +177,92 @@ fn save_and_load_give_identical_actions() {
     assert_eq!(restored.state.update, 1);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The weights, optimiser moments and statistics of a learner, bit for bit.
+fn fingerprint(ppo: &Ppo<PointMass>) -> Vec<(String, Vec<u32>)> {
+    let mut out: Vec<(String, Vec<u32>)> = ppo
+        .tensors()
+        .unwrap()
+        .into_iter()
+        .map(|(k, t)| {
+            let v = t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            (k, v.into_iter().map(f32::to_bits).collect())
+        })
+        .collect();
+    let mut stats = serde_json::to_value(&ppo.state).unwrap();
+    stats["cfg"] = serde_json::Value::Null;
+    out.push((
+        "state".into(),
+        stats.to_string().bytes().map(u32::from).collect(),
+    ));
+    out
+}
+
+/// Saving mid-run through JSON and the checkpoint files, then restoring into fresh envs, gives
+/// the run that was never interrupted, bit for bit: the episodes under way continue (50-step
+/// episodes do not line up with the 128-step rollouts, so some are mid-way at the save).
+#[test]
+fn a_resumed_run_is_the_uninterrupted_run_bit_for_bit() {
+    let mut whole = learner(4, 6 * 512);
+    for _ in 0..6 {
+        whole.train_iteration().unwrap();
+    }
+    let mut first = learner(4, 6 * 512);
+    for _ in 0..3 {
+        first.train_iteration().unwrap();
+    }
+    let saved = first.checkpoint_state();
+    let e = saved
+        .episodes
+        .as_ref()
+        .expect("the point mass keeps snapshots");
+    assert!(e.lengths.iter().any(|&l| l > 0), "{:?}", e.lengths);
+    let dir = std::env::temp_dir().join(format!("irgail-ppo-resume-{}", std::process::id()));
+    irgail_learn::checkpoint::save(
+        &dir,
+        "checkpoint",
+        &first.tensors().unwrap(),
+        serde_json::json!({ "ppo": saved }),
+    )
+    .unwrap();
+    drop(first);
+    let (tensors, meta) = irgail_learn::checkpoint::load(&dir, "checkpoint", &Device::Cpu).unwrap();
+    let state: PpoState = serde_json::from_value(meta["ppo"].clone()).unwrap();
+    let envs = (0..4).map(|_| PointMass::new(50)).collect();
+    let mut resumed = Ppo::restore(state, &tensors, envs, &Device::Cpu).unwrap();
+    assert!(
+        resumed.state.episodes.is_none(),
+        "kept only in saved states"
+    );
+    for _ in 0..3 {
+        resumed.train_iteration().unwrap();
+    }
+    assert!(resumed.finished() && whole.finished());
+    assert!(
+        fingerprint(&resumed) == fingerprint(&whole),
+        "the resumed run differs"
+    );
+    // Without the episodes (a checkpoint of an older version) the run resumes from fresh
+    // resets, which is a different run.
+    let mut old = serde_json::from_value::<PpoState>(meta["ppo"].clone()).unwrap();
+    old.episodes = None;
+    let envs = (0..4).map(|_| PointMass::new(50)).collect();
+    let mut fresh = Ppo::restore(old, &tensors, envs, &Device::Cpu).unwrap();
+    for _ in 0..3 {
+        fresh.train_iteration().unwrap();
+    }
+    assert!(fingerprint(&fresh) != fingerprint(&whole));
+    // Episodes for another number of environments are refused, naming both counts.
+    let mut bad: PpoState = serde_json::from_value(meta["ppo"].clone()).unwrap();
+    bad.episodes.as_mut().unwrap().envs.pop();
+    let envs = (0..4).map(|_| PointMass::new(50)).collect();
+    let err = Ppo::restore(bad, &tensors, envs, &Device::Cpu)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("[3, 4, 4]") && err.contains("4 environments"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

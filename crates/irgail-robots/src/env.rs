@@ -50,6 +50,21 @@ pub struct RobotState {
     pub qvel: Vec<f64>,
 }
 
+/// What [`RobotEnv`]'s [`Env::snapshot`] saves: MuJoCo's `mjSTATE_INTEGRATION` (everything
+/// `mj_step` reads: time, qpos, qvel, act, ctrl, applied forces, the solver's warm start, …), the
+/// reset generator (as its JSON text: its 128-bit words do not fit JSON numbers), the episode's
+/// step count and the current observation.
+#[derive(Serialize, Deserialize)]
+struct Snapshot {
+    physics: Vec<f64>,
+    rng: String,
+    elapsed: usize,
+    obs: Vec<f64>,
+}
+
+/// MuJoCo's state signature for a bit-exact continuation of `mj_step`.
+const INTEGRATION: u32 = mujoco_c::mjtState::mjSTATE_INTEGRATION as u32;
+
 /// How a family's reset perturbs `init_qpos`/`init_qvel` (Gymnasium v5's `reset_model`): qpos
 /// first, then qvel, each drawn for all coordinates at once.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -418,5 +433,46 @@ impl Env for RobotEnv {
                 unstable,
             },
         })
+    }
+
+    fn snapshot(&self) -> Option<serde_json::Value> {
+        let snap = Snapshot {
+            physics: self.data.state(INTEGRATION).into_vec(),
+            rng: serde_json::to_string(&self.rng).expect("a PCG state serialises"),
+            elapsed: self.elapsed,
+            obs: self.last_obs.clone(),
+        };
+        serde_json::to_value(snap).ok()
+    }
+
+    fn restore(&mut self, snapshot: &serde_json::Value) -> Result<Vec<f64>, EnvError> {
+        let family = self.family().name();
+        let bad = |e: serde_json::Error| EnvError::Snapshot(format!("{family}: {e}"));
+        let snap: Snapshot = serde_json::from_value(snapshot.clone()).map_err(bad)?;
+        let size = self.model().state_size(INTEGRATION);
+        if snap.physics.len() != size || snap.obs.len() != self.obs_space.dim() {
+            return Err(EnvError::Snapshot(format!(
+                "{family}: {} physics values and an observation of {}, this robot has {size} and {} ({})",
+                snap.physics.len(),
+                snap.obs.len(),
+                self.obs_space.dim(),
+                self.config
+            )));
+        }
+        if let Some(i) = snap.physics.iter().position(|x| !x.is_finite()) {
+            return Err(EnvError::Snapshot(format!(
+                "{family}: physics value {i} is {}; a snapshot holds finite values",
+                snap.physics[i]
+            )));
+        }
+        let rng = serde_json::from_str(&snap.rng).map_err(bad)?;
+        self.data.reset();
+        self.data
+            .set_state(&snap.physics, INTEGRATION)
+            .map_err(|e| EnvError::Snapshot(format!("{family}: {e}")))?;
+        self.rng = rng;
+        self.elapsed = snap.elapsed;
+        self.last_obs = snap.obs;
+        Ok(self.last_obs.clone())
     }
 }

@@ -156,3 +156,92 @@ fn an_unstable_simulation_ends_the_episode_instead_of_returning_nan() {
         );
     }
 }
+
+/// Deterministic actions that move every joint (a fixed pattern, not a policy).
+fn wavy_action(env: &RobotEnv, t: usize) -> Vec<f64> {
+    let space = env.action_space();
+    (0..env.act_dim())
+        .map(|k| space.high[k] * (0.37 * t as f64 + 1.3 * k as f64).sin())
+        .collect()
+}
+
+/// Steps `env` from step `from` to `to` with [`wavy_action`], resetting (`reset(None)`) after
+/// every finished episode and once at `reset_at`; returns every step and reset observation.
+fn roll(
+    env: &mut RobotEnv,
+    from: usize,
+    to: usize,
+    reset_at: usize,
+) -> Vec<(Vec<f64>, f64, bool, bool)> {
+    let mut out = Vec::new();
+    for t in from..to {
+        let s = env.step(&wavy_action(env, t)).unwrap();
+        out.push((s.obs.clone(), s.reward, s.terminated, s.truncated));
+        if s.done() || t == reset_at {
+            out.push((env.reset(None), f64::NAN, false, false));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_snapshot_continues_the_run_bit_for_bit_in_a_fresh_env() {
+    for family in Family::ALL {
+        for mode in [ObsMode::Angle, ObsMode::Keypoint] {
+            let config = RobotConfig::default_for(family);
+            let mut a = RobotEnv::new(&config, mode).unwrap();
+            a.reset(Some(7));
+            let before = roll(&mut a, 0, 60, usize::MAX);
+            // Through JSON text, as a checkpoint stores it.
+            let text = serde_json::to_string(&a.snapshot().unwrap()).unwrap();
+            let snap: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let mut b = RobotEnv::new(&config, mode).unwrap();
+            b.reset(Some(99));
+            roll(&mut b, 0, 5, usize::MAX);
+            let obs = b.restore(&snap).unwrap();
+            assert_eq!(b.elapsed_steps(), a.elapsed_steps(), "{family:?} {mode:?}");
+            let expect = roll(&mut a, 60, 160, 100);
+            let got = roll(&mut b, 60, 160, 100);
+            assert_eq!(obs, before.last().unwrap().0, "{family:?} {mode:?}");
+            // Bitwise: the same observations, rewards and flags, through a reset's noise.
+            assert_eq!(got.len(), expect.len(), "{family:?} {mode:?}");
+            let bits = |(o, r, te, tr): &(Vec<f64>, f64, bool, bool)| {
+                let o: Vec<u64> = o.iter().map(|x| x.to_bits()).collect();
+                (o, r.to_bits(), *te, *tr)
+            };
+            if let Some(i) = (0..got.len()).find(|&i| bits(&got[i]) != bits(&expect[i])) {
+                panic!(
+                    "{family:?} {mode:?}: entry {i} differs: {:?} against {:?}",
+                    got[i], expect[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_snapshot_that_does_not_fit_is_a_typed_error() {
+    let mut e = env(Family::Hopper);
+    e.reset(Some(0));
+    let snap = e.snapshot().unwrap();
+    let mut short = snap.clone();
+    short["physics"].as_array_mut().unwrap().pop();
+    let err = e.restore(&short).unwrap_err().to_string();
+    assert!(
+        err.contains("physics values") && err.contains("hopper"),
+        "{err}"
+    );
+    let mut nan = snap.clone();
+    nan["physics"][3] = serde_json::Value::Null;
+    let err = e.restore(&nan).unwrap_err().to_string();
+    assert!(err.contains("snapshot"), "{err}");
+    // A swimmer's snapshot does not fit a hopper.
+    let mut s = env(Family::Swimmer);
+    s.reset(Some(0));
+    let err = e.restore(&s.snapshot().unwrap()).unwrap_err().to_string();
+    assert!(err.contains("this robot has"), "{err}");
+    // The env is unchanged by the refused snapshots and restores its own.
+    let before = e.step(&[0.1, 0.2, 0.3]).unwrap();
+    e.restore(&snap).unwrap();
+    assert_eq!(e.step(&[0.1, 0.2, 0.3]).unwrap(), before);
+}

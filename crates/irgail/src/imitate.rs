@@ -403,7 +403,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             &csv_log::header::<ProgressRow>(),
             ppo.state.update,
         )?;
-        (ppo, disc, Err(im_state.rng))
+        (ppo, disc, Some(im_state.rng))
     } else {
         std::fs::write(&log_path, csv_log::header::<ProgressRow>() + "\n")?;
         let ppo = Ppo::new(
@@ -421,7 +421,7 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
             &mut rng,
             &Device::Cpu,
         )?;
-        (ppo, disc, Ok(args.seed))
+        (ppo, disc, None)
     };
     let mut im = Imitator::new(
         ppo,
@@ -431,13 +431,20 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
         negatives.as_ref(),
         target_c,
         n_experts,
+        args.seed,
         rng_state,
     )?;
     let save = |im: &Imitator<RobotEnv>, stem: &str| -> Result<()> {
         let mut tensors = im.ppo.tensors()?;
         tensors.extend(im.disc.tensors()?);
+        // A checkpoint also holds the episodes under way (a resumed run continues them bit for bit).
+        let ppo = if stem == "checkpoint" {
+            im.ppo.checkpoint_state()
+        } else {
+            im.ppo.state.clone()
+        };
         let meta = serde_json::json!({
-            "run": run, "ppo": im.ppo.state, "imitation": info, "state": im.state()
+            "run": run, "ppo": ppo, "imitation": info, "state": im.state()
         });
         irgail_learn::checkpoint::save(&args.out, stem, &tensors, meta)?;
         Ok(())

@@ -4,8 +4,9 @@
 //! update), `checkpoint.{safetensors,json}` (the latest resumable state, written atomically every
 //! `--checkpoint-every` updates), and at the end `policy.{safetensors,json}` and
 //! `learning_curve.png`. Started again with the same `--out`, a killed run resumes from its
-//! checkpoint: the log is cut back to the checkpoint's update, so no row is lost or repeated;
-//! episodes that were in progress restart from fresh resets.
+//! checkpoint: the log is cut back to the checkpoint's update, so no row is lost or repeated, and
+//! the episodes under way continue from their saved states, so the run is the uninterrupted
+//! one bit for bit.
 use crate::csv_log;
 use crate::expert::{code_version, RunInfo};
 use crate::RobotArgs;
@@ -105,8 +106,15 @@ fn make_envs(args: &TrainExpertArgs, n: usize) -> Result<Vec<RobotEnv>> {
         .collect::<Result<Vec<_>, _>>()?)
 }
 
+/// Saves `stem`.{json,safetensors}; a checkpoint also holds the episodes under way, so that a
+/// resumed run continues them bit for bit.
 fn save(dir: &Path, stem: &str, ppo: &Ppo<RobotEnv>, run: &RunInfo) -> Result<()> {
-    let meta = serde_json::json!({ "run": run, "ppo": ppo.state });
+    let state = if stem == "checkpoint" {
+        ppo.checkpoint_state()
+    } else {
+        ppo.state.clone()
+    };
+    let meta = serde_json::json!({ "run": run, "ppo": state });
     irgail_learn::checkpoint::save(dir, stem, &ppo.tensors()?, meta)?;
     Ok(())
 }

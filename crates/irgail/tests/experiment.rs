@@ -193,5 +193,43 @@ fn smoke_experiment_resumes_after_a_kill_and_fills_its_table() {
             "{png}.png looks blank"
         );
     }
+
+    // Resumed runs are the uninterrupted runs, bit for bit (their checkpoints hold the episodes
+    // under way). The TPIL run killed above, run again from scratch without a kill:
+    let weights = |d: &Path| std::fs::read(d.join("policy.safetensors")).unwrap();
+    let resumed = weights(&victim);
+    std::fs::remove_dir_all(&victim).unwrap();
+    let o = job(&out, "imitate_int_0_tpil_seed_1").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(weights(&victim) == resumed, "the resumed TPIL run differs");
+    // An IR-GAIL run (sampled codes: its generator draws every iteration), killed after its
+    // checkpoint and resumed, against the experiment's own uninterrupted run.
+    let irgail = out.join("runs/int_0/irgail/seed_1");
+    let whole = weights(&irgail);
+    std::fs::remove_dir_all(&irgail).unwrap();
+    let mut child = job(&out, "imitate_int_0_irgail_seed_1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    while !irgail.join("checkpoint.json").exists() {
+        assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!irgail.join("result.json").exists(), "killed mid-run");
+    let o = job(&out, "imitate_int_0_irgail_seed_1").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(weights(&irgail) == whole, "the resumed IR-GAIL run differs");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// One job of the experiment in `out`, alone.
+fn job(out: &Path, name: &str) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_irgail"));
+    c.args(["experiment", "--quiet", "--job", name, "--out"])
+        .arg(out)
+        .env_remove("RUST_BACKTRACE");
+    c
 }

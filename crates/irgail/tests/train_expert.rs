@@ -109,7 +109,7 @@ fn ppo_reaches_900_on_the_inverted_pendulum() {
 }
 
 #[test]
-fn a_killed_run_resumes_without_losing_or_repeating_updates() {
+fn a_killed_run_resumes_without_losing_or_repeating_updates_bit_for_bit() {
     let dir = tmp("resume");
     let d = dir.to_str().unwrap().to_string();
     let args = [
@@ -185,7 +185,39 @@ fn a_killed_run_resumes_without_losing_or_repeating_updates() {
     let meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("policy.json")).unwrap()).unwrap();
     assert_eq!(meta["ppo"]["global_step"], 15360);
+    // The checkpoint held the episodes under way, so the resumed run is the run that was never
+    // killed, bit for bit: the same weights and the same logged returns.
+    let whole_dir = tmp("resume_whole");
+    let mut whole = args.to_vec();
+    let w = whole_dir.to_str().unwrap().to_string();
+    whole[8] = &w;
+    let o = run(&whole);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let weights = |d: &Path| std::fs::read(d.join("policy.safetensors")).unwrap();
+    assert!(
+        weights(&dir) == weights(&whole_dir),
+        "the resumed run's weights differ"
+    );
+    let logged = |d: &Path| -> Vec<String> {
+        let text = std::fs::read_to_string(d.join("progress.csv")).unwrap();
+        let mut rows = text
+            .lines()
+            .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
+        let header = rows.next().unwrap();
+        let timing = |h: &str| h.ends_with("_seconds") || h == "steps_per_second";
+        rows.map(|r| {
+            r.iter()
+                .zip(&header)
+                .filter(|(_, h)| !timing(h))
+                .map(|(v, _)| v.as_str())
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+    };
+    assert_eq!(logged(&dir), logged(&whole_dir));
     std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&whole_dir).unwrap();
 }
 
 #[test]

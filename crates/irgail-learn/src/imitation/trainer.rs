@@ -66,7 +66,8 @@ pub struct Imitator<E: Env> {
 impl<E: Env> Imitator<E> {
     /// An imitator: `expert` rows are the demonstrations (featurized with their own c),
     /// `negatives` extra rows labelled non-expert (TPIL), `target_c` the learner's robot's
-    /// configuration, `target_domain` its domain label. `rng` is `None` for a fresh run.
+    /// configuration, `target_domain` its domain label, `seed` the run's seed; `saved_rng` is a
+    /// resumed run's generator (from [`Imitator::state`]), `None` for a fresh run.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         ppo: Ppo<E>,
@@ -76,7 +77,8 @@ impl<E: Env> Imitator<E> {
         negatives: Option<&ExpertData>,
         target_c: Vec<f32>,
         target_domain: u32,
-        seed_or_state: std::result::Result<u64, Pcg32>,
+        seed: u64,
+        saved_rng: Option<Pcg32>,
     ) -> Result<Self> {
         let (od, ad) = featurizer.input_dims();
         let envs = ppo.envs();
@@ -98,10 +100,9 @@ impl<E: Env> Imitator<E> {
                 format!("the features have {} columns", featurizer.dim()),
             ));
         }
-        let mut rng = match seed_or_state {
-            Ok(seed) => Pcg32::seed_from_u64(seed ^ 0xd15c),
-            Err(state) => state,
-        };
+        // The first rows are drawn as a fresh run of `seed` draws them, also when resuming (the
+        // negatives are drawn only here); a resumed run then continues the saved generator.
+        let mut rng = Pcg32::seed_from_u64(seed ^ 0xd15c);
         let mut feats = |d: &ExpertData| featurizer.rows(&d.s, &d.a, &d.c, &mut rng);
         let expert_rows = feats(expert)?;
         if expert_rows.is_empty() {
@@ -115,6 +116,7 @@ impl<E: Env> Imitator<E> {
             Some(n) => Some((feats(n)?, n.domain.clone())),
             None => None,
         };
+        let rng = saved_rng.unwrap_or(rng);
         Ok(Self {
             ppo,
             disc,

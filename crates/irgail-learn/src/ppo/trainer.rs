@@ -42,6 +42,22 @@ pub struct PpoState {
     pub rng: Pcg32,
     /// Returns and lengths of the most recent finished episodes.
     pub recent: VecDeque<(f64, usize)>,
+    /// The episodes under way when the checkpoint was written (only in saved states, from
+    /// [`Ppo::checkpoint_state`]; absent in older checkpoints and for envs without snapshots, whose
+    /// resumed runs start fresh episodes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episodes: Option<EpisodesUnderWay>,
+}
+
+/// The environments' episodes under way, for a resume that continues them bit for bit.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EpisodesUnderWay {
+    /// Each environment's [`Env::snapshot`].
+    pub envs: Vec<serde_json::Value>,
+    /// Each episode's return so far.
+    pub returns: Vec<f64>,
+    /// Each episode's length so far.
+    pub lengths: Vec<usize>,
 }
 
 /// Statistics of one update (one row of the training log).
@@ -130,11 +146,12 @@ impl<E: Env> Ppo<E> {
             total_updates,
             adam_step: 0,
             recent: VecDeque::new(),
+            episodes: None,
         };
         Self::assemble(policy, state, envs)
     }
 
-    fn assemble(policy: ActorCritic, state: PpoState, envs: Vec<E>) -> Result<Self> {
+    fn assemble(policy: ActorCritic, mut state: PpoState, envs: Vec<E>) -> Result<Self> {
         let vars = policy
             .vars
             .data()
@@ -158,8 +175,35 @@ impl<E: Env> Ppo<E> {
         } else {
             None
         };
-        // A resumed run restarts its episodes from fresh resets, seeded by (seed, update).
-        let obs = venv.reset(state.seed.wrapping_add((state.update as u64) << 20));
+        let (obs, ep_return, ep_len) = match state.episodes.take() {
+            // A checkpoint with its episodes under way continues them.
+            Some(e) => {
+                let bad = |why: String| LearnError::Checkpoint {
+                    path: "(episodes under way)".into(),
+                    why,
+                };
+                let sizes = [e.envs.len(), e.returns.len(), e.lengths.len()];
+                if sizes != [n; 3] {
+                    return Err(bad(format!(
+                        "{sizes:?} snapshots / returns / lengths for a run of {n} environments"
+                    )));
+                }
+                let mut obs = Vec::new();
+                for (i, (env, snap)) in venv.envs_mut().iter_mut().zip(&e.envs).enumerate() {
+                    let o = env
+                        .restore(snap)
+                        .map_err(|err| bad(format!("environment {i}: {err}")))?;
+                    obs.extend(o);
+                }
+                (obs, e.returns, e.lengths)
+            }
+            // Otherwise (a new run, or an older checkpoint) fresh resets, seeded by (seed, update).
+            None => (
+                venv.reset(state.seed.wrapping_add((state.update as u64) << 20)),
+                vec![0.0; n],
+                vec![0; n],
+            ),
+        };
         Ok(Self {
             policy,
             state,
@@ -169,10 +213,23 @@ impl<E: Env> Ppo<E> {
             obs,
             low: space.low,
             high: space.high,
-            ep_return: vec![0.0; n],
-            ep_len: vec![0; n],
+            ep_return,
+            ep_len,
             last_finished: 0,
         })
+    }
+
+    /// The state to save in a checkpoint: [`Ppo::state`] with the episodes under way, when every
+    /// environment can snapshot itself, so that [`Ppo::restore`] continues the run bit for bit.
+    pub fn checkpoint_state(&self) -> PpoState {
+        let mut state = self.state.clone();
+        let envs: Option<Vec<_>> = self.venv.envs().iter().map(|e| e.snapshot()).collect();
+        state.episodes = envs.map(|envs| EpisodesUnderWay {
+            envs,
+            returns: self.ep_return.clone(),
+            lengths: self.ep_len.clone(),
+        });
+        state
     }
 
     /// Rebuilds a learner from saved weights (`tensors`, as from [`Ppo::tensors`]) and state.
