@@ -180,6 +180,18 @@ fn collect_writes_demonstrations_and_representation_data() {
         .map(|l| l.split(',').next().unwrap().parse().unwrap())
         .collect();
     assert_eq!(steps, (1..=160).collect::<Vec<_>>());
+    // The resumed run is the uninterrupted one, bit for bit.
+    let whole = root.join("repr_whole");
+    let w = whole.to_str().unwrap().to_string();
+    let mut uninterrupted = args.to_vec();
+    uninterrupted[4] = &w;
+    let o = irgail(&uninterrupted);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let weights = |d: &std::path::Path| std::fs::read(d.join("repr.safetensors")).unwrap();
+    assert!(
+        weights(&rep) == weights(&whole),
+        "the resumed representation differs"
+    );
     let inv: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(rep.join("invariance.json")).unwrap())
             .unwrap();
