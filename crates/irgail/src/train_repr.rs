@@ -48,6 +48,24 @@ pub fn config(sets: &[String]) -> Result<ReprConfig> {
 }
 
 /// `irgail train-repr`: trains and prints the invariance report.
+/// What the trainer reads from a dataset's header: the family's configuration bounds (for
+/// `c_scaling = space`) and which robots are random-policy rollouts (for `mine_rows = random`).
+pub fn data_info(family: Family, header: &dataset::DatasetHeader) -> DataInfo {
+    DataInfo {
+        c_bounds: Some((
+            family.params().iter().map(|p| p.low).collect(),
+            family.params().iter().map(|p| p.high).collect(),
+        )),
+        random_robot: Some(
+            header
+                .robots
+                .iter()
+                .map(|r| r.policy_kind == "random")
+                .collect(),
+        ),
+    }
+}
+
 pub fn run(args: &TrainReprArgs) -> Result<()> {
     let rep = train(args)?;
     println!(
@@ -90,19 +108,7 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
         );
     }
     std::fs::create_dir_all(&args.out)?;
-    let info = DataInfo {
-        c_bounds: Some((
-            family.params().iter().map(|p| p.low).collect(),
-            family.params().iter().map(|p| p.high).collect(),
-        )),
-        random_robot: Some(
-            header
-                .robots
-                .iter()
-                .map(|r| r.policy_kind == "random")
-                .collect(),
-        ),
-    };
+    let info = data_info(family, &header);
     let mut tr = ReprTrainer::with_info(cfg.clone(), &data, &info, args.seed, &Device::Cpu)?;
     let log_path = args.out.join("losses.csv");
     let run = serde_json::json!({ "data": path.display().to_string(), "family": family.name(), "obs_mode": header.obs_mode, "seed": args.seed, "code_version": code_version() });
