@@ -21,18 +21,17 @@ import math
 import statistics as st
 from pathlib import Path
 
+from matched_returns import runs
+
 BASELINES = ("gail", "tpil")
 
 
 def cells(folder: Path):
     """{(mode, target, seed): {variant: [episode returns]}} of the finished runs."""
-    base = folder / "runs" if (folder / "runs").is_dir() else folder / "curves"
     out = {}
-    for res in sorted(base.glob("*_*/*/seed_*/result.json")):
-        mode_t, variant, seed = res.parent.parent.parent.name, res.parent.parent.name, res.parent.name
-        mode, t = mode_t.rsplit("_", 1)
-        returns = json.load(open(res))["returns"]
-        out.setdefault((mode, int(t), int(seed.split("_")[1])), {})[variant] = returns
+    for (mode, t, variant, seed), run in runs(folder).items():
+        returns = json.load(open(run / "result.json"))["returns"]
+        out.setdefault((mode, t, seed), {})[variant] = returns
     return out
 
 
