@@ -53,9 +53,12 @@ pub struct RobotState {
 /// What [`RobotEnv`]'s [`Env::snapshot`] saves: MuJoCo's `mjSTATE_INTEGRATION` (everything
 /// `mj_step` reads: time, qpos, qvel, act, ctrl, applied forces, the solver's warm start, …), the
 /// reset generator (as its JSON text: its 128-bit words do not fit JSON numbers), the episode's
-/// step count and the current observation.
+/// step count and the current observation, with the robot they belong to.
 #[derive(Serialize, Deserialize)]
 struct Snapshot {
+    /// The robot it was taken from (`family: name=value,...` and the observation mode): a
+    /// snapshot restores only into the same robot.
+    robot: String,
     physics: Vec<f64>,
     rng: String,
     elapsed: usize,
@@ -336,6 +339,16 @@ impl RobotEnv {
         }
     }
 
+    /// `family: name=value,... (mode observations)`: what a snapshot must come from.
+    fn identity(&self) -> String {
+        format!(
+            "{}: {} ({} observations)",
+            self.family().name(),
+            self.config,
+            self.mode
+        )
+    }
+
     fn warning_count(&self) -> i64 {
         let w = self.data.warning();
         UNSTABLE_WARNINGS
@@ -437,6 +450,7 @@ impl Env for RobotEnv {
 
     fn snapshot(&self) -> Option<serde_json::Value> {
         let snap = Snapshot {
+            robot: self.identity(),
             physics: self.data.state(INTEGRATION).into_vec(),
             rng: serde_json::to_string(&self.rng).expect("a PCG state serialises"),
             elapsed: self.elapsed,
@@ -449,6 +463,13 @@ impl Env for RobotEnv {
         let family = self.family().name();
         let bad = |e: serde_json::Error| EnvError::Snapshot(format!("{family}: {e}"));
         let snap: Snapshot = serde_json::from_value(snapshot.clone()).map_err(bad)?;
+        if snap.robot != self.identity() {
+            return Err(EnvError::Snapshot(format!(
+                "it was taken from {}, this environment is {}",
+                snap.robot,
+                self.identity()
+            )));
+        }
         let size = self.model().state_size(INTEGRATION);
         if snap.physics.len() != size || snap.obs.len() != self.obs_space.dim() {
             return Err(EnvError::Snapshot(format!(

@@ -235,10 +235,30 @@ fn a_snapshot_that_does_not_fit_is_a_typed_error() {
     nan["physics"][3] = serde_json::Value::Null;
     let err = e.restore(&nan).unwrap_err().to_string();
     assert!(err.contains("snapshot"), "{err}");
-    // A swimmer's snapshot does not fit a hopper.
+    // A swimmer's snapshot does not fit a hopper, nor one of another hopper or observation mode.
     let mut s = env(Family::Swimmer);
     s.reset(Some(0));
     let err = e.restore(&s.snapshot().unwrap()).unwrap_err().to_string();
+    assert!(
+        err.contains("taken from swimmer: ") && err.contains("this environment is hopper: "),
+        "{err}"
+    );
+    let mut values = RobotConfig::default_for(Family::Hopper).values().to_vec();
+    values[0] = 1.25;
+    let other = RobotConfig::new(Family::Hopper, values).unwrap();
+    let mut o = RobotEnv::new(&other, ObsMode::Angle).unwrap();
+    o.reset(Some(0));
+    let err = e.restore(&o.snapshot().unwrap()).unwrap_err().to_string();
+    assert!(err.contains("=1.25"), "{err}");
+    let mut k =
+        RobotEnv::new(&RobotConfig::default_for(Family::Hopper), ObsMode::Keypoint).unwrap();
+    k.reset(Some(0));
+    let err = e.restore(&k.snapshot().unwrap()).unwrap_err().to_string();
+    assert!(err.contains("(keypoint observations)"), "{err}");
+    // Sizes are checked too (a snapshot edited by hand).
+    let mut renamed = s.snapshot().unwrap();
+    renamed["robot"] = snap["robot"].clone();
+    let err = e.restore(&renamed).unwrap_err().to_string();
     assert!(err.contains("this robot has"), "{err}");
     // The env is unchanged by the refused snapshots and restores its own.
     let before = e.step(&[0.1, 0.2, 0.3]).unwrap();
