@@ -138,6 +138,30 @@ impl NativeEnv {
         )
     }
 
+    /// The simulation's whole state as JSON text: MuJoCo's `mjSTATE_INTEGRATION` (everything
+    /// `mj_step` reads, the solver's warm start included), the step count, the observation and
+    /// the robot it belongs to.
+    fn snapshot(&self) -> PyResult<String> {
+        let snap = self
+            .env
+            .snapshot()
+            .ok_or_else(|| value("this environment keeps no snapshots"))?;
+        Ok(snap.to_string())
+    }
+
+    /// Puts the simulation back into a [`NativeEnv::snapshot`] of the same robot; returns the
+    /// observation. The next steps are those that followed the snapshot, bit for bit.
+    fn restore<'py>(
+        &mut self,
+        py: Python<'py>,
+        snapshot: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let v: serde_json::Value = serde_json::from_str(snapshot)
+            .map_err(|e| value(format!("a snapshot is JSON text: {e}")))?;
+        let obs = self.env.restore(&v).map_err(value)?;
+        Ok(PyArray1::from_vec(py, obs))
+    }
+
     /// One step: `(obs, reward, terminated, truncated, info)`.
     #[allow(clippy::type_complexity)]
     fn step<'py>(

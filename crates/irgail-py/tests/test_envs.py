@@ -127,3 +127,38 @@ def test_episodes_are_truncated_at_1000_steps():
         if truncated:
             break
     assert t == 1000
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_a_snapshot_continues_the_episode_bit_for_bit(family):
+    env = irgail.RobotEnv(family, obs="keypoint")
+    env.reset(seed=3)
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(env.action_space.low, env.action_space.high, size=(80, env.action_space.shape[0]))
+    for a in actions[:30]:
+        env.step(a)
+    snap = env.snapshot()
+
+    def run():
+        out = []
+        for a in actions[30:]:
+            obs, reward, terminated, truncated, _ = env.step(a)
+            out.append((obs.tobytes(), reward, terminated, truncated))
+            if terminated or truncated:
+                break
+        return out
+
+    first = run()
+    other = irgail.RobotEnv(family, obs="keypoint")
+    other.reset(seed=11)
+    env, fresh = other, env
+    env.restore(snap)
+    assert run() == first
+    # Into another robot it is a ValueError naming both.
+    params = irgail.families()[family]["params"]
+    name, p = next(iter(params.items()))
+    elsewhere = irgail.RobotEnv(family, config={name: p["high"]}, obs="keypoint")
+    with pytest.raises(ValueError, match="it was taken from"):
+        elsewhere.restore(snap)
+    with pytest.raises(ValueError, match="JSON"):
+        fresh.restore("not json")

@@ -119,6 +119,17 @@ class RobotEnv(RobotInfo, gymnasium.Env):
         """The current (qpos, qvel)."""
         return self._native.state()
 
+    def snapshot(self) -> str:
+        """The simulation's whole state as JSON text (MuJoCo's mjSTATE_INTEGRATION: everything
+        mj_step reads, the solver's warm start included; the 1000-step count; the observation).
+        Gymnasium's `np_random`, which draws the reset noise, is not in it."""
+        return self._native.snapshot()
+
+    def restore(self, snapshot: str) -> np.ndarray:
+        """Puts the simulation back into a `snapshot()` of the same robot and returns its
+        observation; the steps that follow are those that followed the snapshot, bit for bit."""
+        return self._native.restore(snapshot)
+
     def render(self):
         if self.render_mode == "rgb_array":
             return self._native.render()
