@@ -480,12 +480,8 @@ impl Env for RobotEnv {
                 self.config
             )));
         }
-        if let Some(i) = snap.physics.iter().position(|x| !x.is_finite()) {
-            return Err(EnvError::Snapshot(format!(
-                "{family}: physics value {i} is {}; a snapshot holds finite values",
-                snap.physics[i]
-            )));
-        }
+        // Non-finite values cannot be in one: JSON has none (serde writes them as null, which
+        // the parse above refuses).
         let rng = serde_json::from_str(&snap.rng).map_err(bad)?;
         self.data.reset();
         self.data

@@ -231,10 +231,14 @@ fn a_snapshot_that_does_not_fit_is_a_typed_error() {
         err.contains("physics values") && err.contains("hopper"),
         "{err}"
     );
-    let mut nan = snap.clone();
-    nan["physics"][3] = serde_json::Value::Null;
-    let err = e.restore(&nan).unwrap_err().to_string();
-    assert!(err.contains("snapshot"), "{err}");
+    // A NaN does not survive JSON (serde writes null): a null where a number belongs is refused.
+    let mut null = snap.clone();
+    null["physics"][3] = serde_json::Value::Null;
+    let err = e.restore(&null).unwrap_err().to_string();
+    assert!(
+        err.contains("snapshot") && err.contains("hopper: invalid type: null"),
+        "{err}"
+    );
     // A swimmer's snapshot does not fit a hopper, nor one of another hopper or observation mode.
     let mut s = env(Family::Swimmer);
     s.reset(Some(0));

@@ -47,7 +47,6 @@ pub fn config(sets: &[String]) -> Result<ReprConfig> {
     Ok(cfg)
 }
 
-/// `irgail train-repr`: trains and prints the invariance report.
 /// What the trainer reads from a dataset's header: the family's configuration bounds (for
 /// `c_scaling = space`) and which robots are random-policy rollouts (for `mine_rows = random`).
 pub fn data_info(family: Family, header: &dataset::DatasetHeader) -> DataInfo {
@@ -66,6 +65,7 @@ pub fn data_info(family: Family, header: &dataset::DatasetHeader) -> DataInfo {
     }
 }
 
+/// `irgail train-repr`: trains and prints the invariance report.
 pub fn run(args: &TrainReprArgs) -> Result<()> {
     let rep = train(args)?;
     println!(
