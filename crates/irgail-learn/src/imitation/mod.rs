@@ -42,7 +42,21 @@ pub struct DiscConfig {
     /// Missing in a saved run: 0.
     #[serde(default)]
     pub grad_penalty: f64,
+    /// Posterior samples per learner transition that its reward averages over, where the
+    /// features are sampled latents (IR-GAIL): the reward is then a Monte Carlo estimate of
+    /// E_z[r(D(z))] over the encoders' noise instead of one draw; the discriminator still
+    /// trains on one sample per row. Raw features are deterministic, so GAIL and TPIL are
+    /// unaffected. 1: one draw (the paper's). Missing in a saved run: 1.
+    #[serde(default = "one")]
+    pub reward_samples: usize,
 }
+
+fn one() -> usize {
+    1
+}
+
+/// The most posterior samples a reward may average over.
+pub const MAX_REWARD_SAMPLES: usize = 64;
 
 /// The learner's reward from the discriminator's logit l = log D − log(1 − D).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -68,6 +82,7 @@ impl Default for DiscConfig {
             grl_scale: 1.0,
             reward: RewardKind::Gail,
             grad_penalty: 0.0,
+            reward_samples: 1,
         }
     }
 }
@@ -94,6 +109,13 @@ impl DiscConfig {
                 "disc.batch_size",
                 self.batch_size,
                 "at least 2",
+            ));
+        }
+        if !(1..=MAX_REWARD_SAMPLES).contains(&self.reward_samples) {
+            return Err(LearnError::config(
+                "disc.reward_samples",
+                self.reward_samples,
+                format!("1 to {MAX_REWARD_SAMPLES} posterior samples per transition"),
             ));
         }
         for (f, v) in [

@@ -162,7 +162,13 @@ impl<E: Env> Imitator<E> {
             negatives: self.negatives.as_ref().map(|(x, d)| (&x[..], &d[..])),
         };
         let disc = self.disc.train(&src, &mut self.rng)?;
-        let rewards = self.disc.rewards(&agent)?;
+        let rewards = mean_rewards(
+            &self.disc,
+            &self.featurizer,
+            &agent,
+            (&s, &a, &c),
+            &mut self.rng,
+        )?;
         let mean_reward = rewards.iter().sum::<f64>() / rewards.len().max(1) as f64;
         let scaled = self.ppo.scale_rewards(rewards, &r);
         let ppo = self.ppo.update(&r, &scaled, t.elapsed().as_secs_f64())?;
@@ -172,4 +178,138 @@ impl<E: Env> Imitator<E> {
             mean_reward,
         })
     }
+}
+
+/// The rewards of the learner's transitions `sac` whose feature rows `rows` the discriminator
+/// has just seen: their own where the features are deterministic or `disc.reward_samples` is 1,
+/// otherwise the mean over `rows` and `reward_samples − 1` further posterior draws (from `rng`).
+pub fn mean_rewards(
+    disc: &Discriminator,
+    featurizer: &Featurizer,
+    rows: &[f32],
+    sac: (&[f32], &[f32], &[f32]),
+    rng: &mut Pcg32,
+) -> Result<Vec<f64>> {
+    let mut rewards = disc.rewards(rows)?;
+    let k = disc.state.cfg.reward_samples;
+    if k > 1 && featurizer.is_stochastic() {
+        let (s, a, c) = sac;
+        for _ in 1..k {
+            let more = disc.rewards(&featurizer.rows(s, a, c, rng)?)?;
+            for (r, x) in rewards.iter_mut().zip(more) {
+                *r += x;
+            }
+        }
+        for r in &mut rewards {
+            *r /= k as f64;
+        }
+    }
+    Ok(rewards)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::imitation::{DiscConfig, EncodedParts};
+    use crate::repr::model::untrained;
+    use candle_core::Device;
+
+    /// A fresh discriminator of 5 inputs (an untrained module's codes 2 + 3, or raw rows of
+    /// 4 state and 1 action numbers; c has 2), and 50 learner transitions.
+    fn setup(reward_samples: usize) -> (Discriminator, Vec<f32>, Vec<f32>, Vec<f32>) {
+        let mut rng = Pcg32::seed_from_u64(9);
+        let cfg = DiscConfig {
+            hidden: vec![8],
+            reward_samples,
+            ..DiscConfig::default()
+        };
+        let d = Discriminator::new(cfg, 5, 0, &mut rng, &Device::Cpu).unwrap();
+        let n = 50;
+        let mut u = |k: usize| -> Vec<f32> {
+            (0..k)
+                .map(|_| rand::Rng::random_range(&mut rng, -1.0f32..1.0))
+                .collect()
+        };
+        (d, u(n * 4), u(n), u(n * 2))
+    }
+
+    fn latent(sample: bool) -> Featurizer {
+        Featurizer::Latent {
+            model: Box::new(untrained((4, 1, 2), (2, 3))),
+            sample,
+            parts: EncodedParts::Both,
+        }
+    }
+
+    fn rewards(f: &Featurizer, k: usize, seed: u64) -> Vec<f64> {
+        let (d, s, a, c) = setup(k);
+        let mut rng = Pcg32::seed_from_u64(seed);
+        let rows = f.rows(&s, &a, &c, &mut rng).unwrap();
+        mean_rewards(&d, f, &rows, (&s, &a, &c), &mut rng).unwrap()
+    }
+
+    /// One sample: the rows' own rewards. Deterministic features (means, raw): the same
+    /// rewards for every count. Sampled features: the mean over k draws, so its spread over
+    /// generator seeds shrinks like 1/√k and it converges to the same expectation from any seed.
+    #[test]
+    fn reward_samples_average_the_posterior_noise_only() {
+        let f = latent(true);
+        let (d, s, a, c) = setup(1);
+        let mut rng = Pcg32::seed_from_u64(4);
+        let rows = f.rows(&s, &a, &c, &mut rng).unwrap();
+        assert_eq!(rewards(&f, 1, 4), d.rewards(&rows).unwrap());
+        let means = latent(false);
+        assert_eq!(rewards(&means, 16, 4), rewards(&means, 1, 4));
+        let raw = Featurizer::Raw {
+            obs_dim: 4,
+            act_dim: 1,
+        };
+        let (d8, ..) = setup(8);
+        let raw_rows = raw.rows(&s, &a, &c, &mut rng).unwrap();
+        let once = d8.rewards(&raw_rows).unwrap();
+        let avg = mean_rewards(&d8, &raw, &raw_rows, (&s, &a, &c), &mut rng).unwrap();
+        assert_eq!(avg, once);
+        // The spread over 8 generator seeds, per transition, averaged over transitions.
+        let spread = |k: usize| {
+            let runs: Vec<Vec<f64>> = (0..8).map(|seed| rewards(&f, k, 100 + seed)).collect();
+            let n = runs[0].len();
+            (0..n)
+                .map(|i| {
+                    let m = runs.iter().map(|r| r[i]).sum::<f64>() / 8.0;
+                    (runs.iter().map(|r| (r[i] - m).powi(2)).sum::<f64>() / 7.0).sqrt()
+                })
+                .sum::<f64>()
+                / n as f64
+        };
+        let (s1, s16) = (spread(1), spread(16));
+        assert!(s1 > 1e-4, "the posterior noise moves the reward: {s1}");
+        // 1/√16 = 0.25 in expectation; 8 seeds leave room up to 0.4.
+        assert!(
+            s16 < 0.4 * s1,
+            "spread {s16} at 16 samples against {s1} at 1"
+        );
+        let (x, y) = (rewards(&f, 64, 1), rewards(&f, 64, 2));
+        let gap = x.iter().zip(&y).map(|(p, q)| (p - q).abs()).sum::<f64>() / x.len() as f64;
+        assert!(
+            gap < 0.4 * s1,
+            "two 64-sample means differ by {gap} (one draw: {s1})"
+        );
+    }
+
+    #[test]
+    fn a_reward_sample_count_outside_its_range_is_refused() {
+        for k in [0, MAX + 1] {
+            let cfg = DiscConfig {
+                reward_samples: k,
+                ..DiscConfig::default()
+            };
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(
+                e.contains("disc.reward_samples") && e.contains("1 to 64"),
+                "{e}"
+            );
+        }
+    }
+
+    const MAX: usize = crate::imitation::MAX_REWARD_SAMPLES;
 }
