@@ -554,14 +554,19 @@ fn run_args(
     }
 }
 
-/// The `--disc` lines of variant `v`'s runs: `imitate.latent_disc_updates` first where it
-/// reads the codes (so that the protocol's and the user's `disc.` lines override it), then the
-/// `disc.` lines.
+/// The `--disc` lines of variant `v`'s runs: `imitate.latent_disc_updates` and
+/// `imitate.latent_reward_samples` first where it reads the codes (so that the protocol's and
+/// the user's `disc.` lines override them), then the `disc.` lines.
 fn disc_lines(s: &Setup, v: Variant) -> Vec<String> {
-    let n = s.settings.imitate.latent_disc_updates;
+    let i = &s.settings.imitate;
     let mut lines = Vec::new();
-    if n > 0 && v.repr().is_some() {
-        lines.push(format!("updates={n}"));
+    if v.repr().is_some() {
+        if i.latent_disc_updates > 0 {
+            lines.push(format!("updates={}", i.latent_disc_updates));
+        }
+        if i.latent_reward_samples > 0 {
+            lines.push(format!("reward_samples={}", i.latent_reward_samples));
+        }
     }
     lines.extend(s.settings.disc.iter().cloned());
     lines
@@ -823,6 +828,44 @@ mod tests {
                 steps(&user, Variant::IrgailNoDyn)
             ),
             (5, 5)
+        );
+    }
+
+    /// `imitate.latent_reward_samples` reaches only the variants that read the codes; a user's
+    /// `disc.reward_samples` sets every method's.
+    #[test]
+    fn reward_samples_reach_the_codes_variants_only() {
+        let samples = |sets: &[&str]| -> Vec<usize> {
+            let args = ExperimentArgs {
+                sets: sets.iter().map(|s| s.to_string()).collect(),
+                ..ExperimentArgs::default()
+            };
+            let s = setup(&args).unwrap();
+            Variant::ALL
+                .iter()
+                .map(|&v| {
+                    crate::imitate::disc_config(&disc_lines(&s, v))
+                        .unwrap()
+                        .reward_samples
+                })
+                .collect()
+        };
+        assert_eq!(
+            samples(&["imitate.latent_reward_samples=5"]),
+            [1, 1, 5, 5, 5]
+        );
+        assert_eq!(
+            samples(&["imitate.latent_reward_samples=5", "disc.reward_samples=3"]),
+            [3, 3, 3, 3, 3]
+        );
+        let args = ExperimentArgs {
+            sets: vec!["imitate.latent_reward_samples=65".into()],
+            ..ExperimentArgs::default()
+        };
+        let e = setup(&args).unwrap_err().to_string();
+        assert!(
+            e.contains("latent_reward_samples=65") && e.contains("0 (the disc. setting) to 64"),
+            "{e}"
         );
     }
 }

@@ -143,6 +143,14 @@ pub struct ImitateSettings {
     /// level with 10. Missing in older experiments: 0.
     #[serde(default)]
     pub latent_disc_updates: usize,
+    /// Posterior samples that each learner transition's reward averages over for the variants
+    /// that read the codes (`disc.reward_samples`, given before the `disc.` lines like
+    /// `latent_disc_updates`); 0: the `disc.` setting (1 unless set). On Swimmer (K) 8 samples
+    /// removed IR-GAIL's slow interpolation gaits over twelve seeds (lowest return 323.6
+    /// against 255.0) and left extrapolation level (docs/results.md). Missing in older
+    /// experiments: 0.
+    #[serde(default)]
+    pub latent_reward_samples: usize,
 }
 
 fn one() -> usize {
@@ -157,6 +165,7 @@ impl Default for ImitateSettings {
             confuse_domains: false,
             tries: 1,
             latent_disc_updates: 0,
+            latent_reward_samples: 0,
         }
     }
 }
@@ -258,6 +267,13 @@ impl Settings {
             bail!(
                 "--set imitate.latent_disc_updates={}: must be 0 (the disc. setting) to 1000",
                 imitate.latent_disc_updates
+            );
+        }
+        let max = irgail_learn::imitation::MAX_REWARD_SAMPLES;
+        if imitate.latent_reward_samples > max {
+            bail!(
+                "--set imitate.latent_reward_samples={}: must be 0 (the disc. setting) to {max}",
+                imitate.latent_reward_samples
             );
         }
         // Check the representation and discriminator lines now, not an hour into the run.
