@@ -831,8 +831,8 @@ mod tests {
         );
     }
 
-    /// `imitate.latent_reward_samples` reaches only the variants that read the codes; a user's
-    /// `disc.reward_samples` sets every method's.
+    /// `imitate.latent_reward_samples` reaches only the variants that read the codes (8 in
+    /// `ours`, none in `paper`); a user's `disc.reward_samples` sets every method's.
     #[test]
     fn reward_samples_reach_the_codes_variants_only() {
         let samples = |sets: &[&str]| -> Vec<usize> {
@@ -850,6 +850,15 @@ mod tests {
                 })
                 .collect()
         };
+        // `ours`: 8 for the codes' variants; `paper`: one draw for every method.
+        assert_eq!(samples(&[]), [1, 1, 8, 8, 8]);
+        let paper = ExperimentArgs {
+            protocol: Protocol::Paper,
+            ..ExperimentArgs::default()
+        };
+        let s = setup(&paper).unwrap();
+        let irgail = crate::imitate::disc_config(&disc_lines(&s, Variant::Irgail)).unwrap();
+        assert_eq!(irgail.reward_samples, 1);
         assert_eq!(
             samples(&["imitate.latent_reward_samples=5"]),
             [1, 1, 5, 5, 5]

@@ -61,6 +61,7 @@ impl Protocol {
             "repr.mine_input=sample",
             "disc.reward=gail",
             "imitate.latent_disc_updates=40",
+            "imitate.latent_reward_samples=8",
         ];
         match self {
             Protocol::Paper => paper.map(String::from).to_vec(),
@@ -370,7 +371,14 @@ mod tests {
         let both = Settings::new(Protocol::Ours, &[]).unwrap();
         assert_eq!(both.imitate.encode, EncodedParts::Both);
         let old: ImitateSettings = serde_json::from_str(r#"{"latent": "sample"}"#).unwrap();
-        assert_eq!((old.tries, old.latent_disc_updates), (1, 0));
+        assert_eq!(
+            (
+                old.tries,
+                old.latent_disc_updates,
+                old.latent_reward_samples
+            ),
+            (1, 0, 0)
+        );
         assert_eq!(
             old,
             ImitateSettings::default(),
