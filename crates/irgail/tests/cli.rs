@@ -428,7 +428,10 @@ fn plan_overrides_and_expert_tries_reach_the_plan() {
     // The same folder with other settings is refused, naming what differs (here what the
     // default protocol collects).
     let other = [&args[..], &["--set", "data.target_rollouts=false"]].concat();
-    fails_with(&other, "differs in: sets, settings.data);");
+    fails_with(
+        &other,
+        "settings.data.target_rollouts (true in the folder, false asked));",
+    );
     let _ = std::fs::remove_dir_all(&dir);
     for (bad, needle) in [
         (

@@ -420,30 +420,48 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
 
 /// The fields (dotted paths, two levels deep) where two setups differ, e.g.
 /// `settings.data` when a protocol's default changed since the folder was made.
+/// Every leaf field of two setups that differs, as `path (value in a, value in b)`, so that a
+/// refused folder names the `--set` line it would take (objects are followed down; lists and
+/// values are compared whole).
 fn differing_fields(a: &Setup, b: &Setup) -> Vec<String> {
     use serde_json::Value;
-    fn fields(s: &Setup) -> std::collections::BTreeMap<String, Value> {
-        let Ok(Value::Object(top)) = serde_json::to_value(s) else {
-            return Default::default();
-        };
-        let mut out = std::collections::BTreeMap::new();
-        for (k, v) in top {
-            match v {
-                Value::Object(inner) => {
-                    out.extend(inner.into_iter().map(|(k2, v2)| (format!("{k}.{k2}"), v2)))
-                }
-                v => {
-                    out.insert(k, v);
+    use std::collections::BTreeMap;
+    fn leaves(prefix: &str, v: Value, out: &mut BTreeMap<String, Value>) {
+        match v {
+            Value::Object(m) => {
+                for (k, v) in m {
+                    let path = if prefix.is_empty() {
+                        k
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    leaves(&path, v, out);
                 }
             }
+            v => {
+                out.insert(prefix.to_string(), v);
+            }
+        }
+    }
+    let fields = |s: &Setup| {
+        let mut out = BTreeMap::new();
+        if let Ok(v) = serde_json::to_value(s) {
+            leaves("", v, &mut out);
         }
         out
-    }
+    };
     let (a, b) = (fields(a), fields(b));
     let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    let shown = |v: Option<&Value>| v.map_or("none".to_string(), |v| v.to_string());
     keys.into_iter()
         .filter(|k| a.get(*k) != b.get(*k))
-        .cloned()
+        .map(|k| {
+            format!(
+                "{k} ({} in the folder, {} asked)",
+                shown(a.get(k)),
+                shown(b.get(k))
+            )
+        })
         .collect()
 }
 
