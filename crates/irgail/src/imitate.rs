@@ -71,8 +71,9 @@ pub struct ImitateArgs {
     #[arg(long = "set")]
     pub sets: Vec<String>,
     /// Discriminator setting overrides, `field=value` (repeatable), e.g. --disc updates=5.
-    /// This command's default is the authors' 10 steps per iteration for every method;
-    /// `irgail experiment`'s protocol `ours` gives IR-GAIL 40 (`--disc updates=40` to match).
+    /// This command's defaults are the authors' 10 steps per iteration and one posterior
+    /// sample per reward for every method; `irgail experiment`'s protocol `ours` gives IR-GAIL
+    /// 40 steps and 8 samples (`--disc updates=40 --disc reward_samples=8` to match).
     #[arg(long = "disc")]
     pub disc_sets: Vec<String>,
     /// IR-GAIL's discriminator input: posterior samples of the encoders (the default, where the
