@@ -97,6 +97,13 @@ impl Featurizer {
     /// configuration of each row's robot `c [n, cfg]` (ignored by `Raw`); `rng` draws the
     /// latent samples.
     pub fn rows(&self, s: &[f32], a: &[f32], c: &[f32], rng: &mut impl Rng) -> Result<Vec<f32>> {
+        Ok(self.encode(s, a, c)?.draw(rng))
+    }
+
+    /// The transitions run through the encoders once (their posteriors), from which
+    /// [`Encoded::draw`] makes feature rows: several draws of the same transitions cost one
+    /// encoder pass.
+    pub fn encode<'a>(&'a self, s: &'a [f32], a: &'a [f32], c: &[f32]) -> Result<Encoded<'a>> {
         let (od, ad) = self.input_dims();
         let n = s.len() / od.max(1);
         if s.len() != n * od || a.len() != n * ad {
@@ -106,39 +113,77 @@ impl Featurizer {
                 format!("rows of {od} state and {ad} action numbers, the same count of each"),
             ));
         }
-        match self {
-            Featurizer::Raw { .. } => Ok(s
-                .chunks(od)
-                .zip(a.chunks(ad))
-                .flat_map(|(s, a)| s.iter().chain(a).copied())
-                .collect()),
+        let posteriors = match self {
+            Featurizer::Raw { .. } => None,
+            Featurizer::Latent { model: m, .. } => {
+                let (zs, ss) = m.state_posteriors(s, c)?;
+                let (za, sa) = m.action_posteriors(a, c)?;
+                Some([zs, ss, za, sa])
+            }
+        };
+        Ok(Encoded {
+            featurizer: self,
+            s,
+            a,
+            posteriors,
+        })
+    }
+}
+
+/// Transitions through the encoders: the posteriors' means and standard deviations
+/// `[z_s, σ_s, z_a, σ_a]` (`None` for raw features), and the raw rows for the halves a split
+/// leaves unencoded.
+pub struct Encoded<'a> {
+    featurizer: &'a Featurizer,
+    s: &'a [f32],
+    a: &'a [f32],
+    posteriors: Option<[Vec<f32>; 4]>,
+}
+
+impl Encoded<'_> {
+    /// Whether [`Encoded::draw`] gives new rows on every call.
+    pub fn is_stochastic(&self) -> bool {
+        self.featurizer.is_stochastic()
+    }
+
+    /// Feature rows: raw (s, a), or the codes (a fresh posterior sample of each when the
+    /// featurizer samples, the means otherwise) in the order (state part, action part).
+    pub fn draw(&self, rng: &mut impl Rng) -> Vec<f32> {
+        let (od, ad) = self.featurizer.input_dims();
+        let (
             Featurizer::Latent {
                 model: m,
                 sample,
                 parts,
-            } => {
-                let (mut zs, ss) = m.state_posteriors(s, c)?;
-                let (mut za, sa) = m.action_posteriors(a, c)?;
-                if *sample {
-                    for (z, sd) in zs.iter_mut().zip(&ss).chain(za.iter_mut().zip(&sa)) {
-                        *z += sd * rng.sample::<f32, _>(StandardNormal);
-                    }
-                }
-                // The noise is drawn for both halves whatever `parts` says, so that a split
-                // run's encoded half sees the same draws as the paper's.
-                let (mut ds, mut da) = (m.cfg.z_state, m.cfg.z_action);
-                match parts {
-                    EncodedParts::Both => {}
-                    EncodedParts::State => (za, da) = (a.to_vec(), ad),
-                    EncodedParts::Action => (zs, ds) = (s.to_vec(), od),
-                }
-                Ok(zs
-                    .chunks(ds)
-                    .zip(za.chunks(da))
-                    .flat_map(|(s, a)| s.iter().chain(a).copied())
-                    .collect())
+            },
+            Some([zs, ss, za, sa]),
+        ) = (self.featurizer, &self.posteriors)
+        else {
+            return self
+                .s
+                .chunks(od)
+                .zip(self.a.chunks(ad))
+                .flat_map(|(s, a)| s.iter().chain(a).copied())
+                .collect();
+        };
+        let (mut zs, mut za) = (zs.clone(), za.clone());
+        if *sample {
+            for (z, sd) in zs.iter_mut().zip(ss).chain(za.iter_mut().zip(sa)) {
+                *z += sd * rng.sample::<f32, _>(StandardNormal);
             }
         }
+        // The noise is drawn for both halves whatever `parts` says, so that a split run's
+        // encoded half sees the same draws as the paper's.
+        let (mut ds, mut da) = (m.cfg.z_state, m.cfg.z_action);
+        match parts {
+            EncodedParts::Both => {}
+            EncodedParts::State => (za, da) = (self.a.to_vec(), ad),
+            EncodedParts::Action => (zs, ds) = (self.s.to_vec(), od),
+        }
+        zs.chunks(ds)
+            .zip(za.chunks(da))
+            .flat_map(|(s, a)| s.iter().chain(a).copied())
+            .collect()
     }
 }
 

@@ -7,7 +7,7 @@ pub mod method;
 pub mod trainer;
 
 pub use disc::{DiscStats, Discriminator};
-pub use features::{EncodedParts, Featurizer};
+pub use features::{Encoded, EncodedParts, Featurizer};
 pub use method::{Features, Method, MethodSpec};
 pub use trainer::{ExpertData, Imitator, ImitatorState};
 

@@ -4,7 +4,7 @@
 //! The environment's own reward is never used for learning; it is only logged (the PPO
 //! statistics' episode returns are true returns), which is how the imitation is scored.
 use super::disc::{DiscBatchSource, DiscState, DiscStats, Discriminator};
-use super::features::Featurizer;
+use super::features::{Encoded, Featurizer};
 use crate::ppo::{Ppo, UpdateStats};
 use crate::{LearnError, Result};
 use irgail_core::Env;
@@ -148,7 +148,8 @@ impl<E: Env> Imitator<E> {
         let c: Vec<f32> = (0..r.len())
             .flat_map(|_| self.target_c.iter().copied())
             .collect();
-        let agent = self.featurizer.rows(&s, &a, &c, &mut self.rng)?;
+        let encoded = self.featurizer.encode(&s, &a, &c)?;
+        let agent = encoded.draw(&mut self.rng);
         if self.featurizer.is_stochastic() {
             // Fresh latent samples of the demonstrations every iteration.
             let e = &self.expert_data;
@@ -162,13 +163,7 @@ impl<E: Env> Imitator<E> {
             negatives: self.negatives.as_ref().map(|(x, d)| (&x[..], &d[..])),
         };
         let disc = self.disc.train(&src, &mut self.rng)?;
-        let rewards = mean_rewards(
-            &self.disc,
-            &self.featurizer,
-            &agent,
-            (&s, &a, &c),
-            &mut self.rng,
-        )?;
+        let rewards = mean_rewards(&self.disc, &encoded, &agent, &mut self.rng)?;
         let mean_reward = rewards.iter().sum::<f64>() / rewards.len().max(1) as f64;
         let scaled = self.ppo.scale_rewards(rewards, &r);
         let ppo = self.ppo.update(&r, &scaled, t.elapsed().as_secs_f64())?;
@@ -180,22 +175,21 @@ impl<E: Env> Imitator<E> {
     }
 }
 
-/// The rewards of the learner's transitions `sac` whose feature rows `rows` the discriminator
-/// has just seen: their own where the features are deterministic or `disc.reward_samples` is 1,
-/// otherwise the mean over `rows` and `reward_samples − 1` further posterior draws (from `rng`).
+/// The rewards of the learner's transitions `encoded`, whose feature rows `rows` (one draw) the
+/// discriminator has just seen: their own where the features are deterministic or
+/// `disc.reward_samples` is 1, otherwise the mean over `rows` and `reward_samples − 1` further
+/// posterior draws (from `rng`; the encoders run once).
 pub fn mean_rewards(
     disc: &Discriminator,
-    featurizer: &Featurizer,
+    encoded: &Encoded,
     rows: &[f32],
-    sac: (&[f32], &[f32], &[f32]),
     rng: &mut Pcg32,
 ) -> Result<Vec<f64>> {
     let mut rewards = disc.rewards(rows)?;
     let k = disc.state.cfg.reward_samples;
-    if k > 1 && featurizer.is_stochastic() {
-        let (s, a, c) = sac;
+    if k > 1 && encoded.is_stochastic() {
         for _ in 1..k {
-            let more = disc.rewards(&featurizer.rows(s, a, c, rng)?)?;
+            let more = disc.rewards(&encoded.draw(rng))?;
             for (r, x) in rewards.iter_mut().zip(more) {
                 *r += x;
             }
@@ -244,8 +238,9 @@ mod tests {
     fn rewards(f: &Featurizer, k: usize, seed: u64) -> Vec<f64> {
         let (d, s, a, c) = setup(k);
         let mut rng = Pcg32::seed_from_u64(seed);
-        let rows = f.rows(&s, &a, &c, &mut rng).unwrap();
-        mean_rewards(&d, f, &rows, (&s, &a, &c), &mut rng).unwrap()
+        let encoded = f.encode(&s, &a, &c).unwrap();
+        let rows = encoded.draw(&mut rng);
+        mean_rewards(&d, &encoded, &rows, &mut rng).unwrap()
     }
 
     /// One sample: the rows' own rewards. Deterministic features (means, raw): the same
@@ -267,7 +262,8 @@ mod tests {
         let (d8, ..) = setup(8);
         let raw_rows = raw.rows(&s, &a, &c, &mut rng).unwrap();
         let once = d8.rewards(&raw_rows).unwrap();
-        let avg = mean_rewards(&d8, &raw, &raw_rows, (&s, &a, &c), &mut rng).unwrap();
+        let raw_encoded = raw.encode(&s, &a, &c).unwrap();
+        let avg = mean_rewards(&d8, &raw_encoded, &raw_rows, &mut rng).unwrap();
         assert_eq!(avg, once);
         // The spread over 8 generator seeds, per transition, averaged over transitions.
         let spread = |k: usize| {
@@ -298,7 +294,7 @@ mod tests {
 
     #[test]
     fn a_reward_sample_count_outside_its_range_is_refused() {
-        for k in [0, MAX + 1] {
+        for k in [0, crate::imitation::MAX_REWARD_SAMPLES + 1] {
             let cfg = DiscConfig {
                 reward_samples: k,
                 ..DiscConfig::default()
@@ -310,6 +306,4 @@ mod tests {
             );
         }
     }
-
-    const MAX: usize = crate::imitation::MAX_REWARD_SAMPLES;
 }

@@ -418,8 +418,6 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
     Ok((out, s))
 }
 
-/// The fields (dotted paths, two levels deep) where two setups differ, e.g.
-/// `settings.data` when a protocol's default changed since the folder was made.
 /// Every leaf field of two setups that differs, as `path (value in a, value in b)`, so that a
 /// refused folder names the `--set` line it would take (objects are followed down; lists and
 /// values are compared whole).
