@@ -182,7 +182,11 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
     }
     bar.finish();
     log.flush()?;
+    // The checkpoint holds the trained state before pruning, so that a run killed after it
+    // prunes and refits again from the same state (both deterministic).
     save(&tr, "checkpoint")?;
+    tr.prune_inactive()?;
+    tr.refit_decoders()?;
     save(&tr, "repr")?;
     let rep = report(&tr, args.seed + 17)?;
     let text = serde_json::to_string_pretty(&rep)?;

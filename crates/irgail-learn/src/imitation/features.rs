@@ -46,7 +46,8 @@ pub enum Featurizer {
         act_dim: usize,
     },
     /// (z_s, z_a) from a frozen representation module's encoders Φ_s(s, c), Φ_a(a, c) (IR-GAIL):
-    /// samples of the posteriors when `sample`, their means otherwise.
+    /// samples of the posteriors when `sample`, their means otherwise; of a pruned
+    /// representation (`repr.prune_snr`), the kept dimensions only.
     ///
     /// Choice: samples by default. The invariance is trained and measured on samples (MINE and
     /// the probe see reparameterised z); the means still carry c (a probe reads c from them, see
@@ -78,10 +79,11 @@ impl Featurizer {
             Featurizer::Latent {
                 model: m, parts, ..
             } => {
+                let (zs, za) = m.kept_dims();
                 let (s, a) = match parts {
-                    EncodedParts::Both => (m.cfg.z_state, m.cfg.z_action),
-                    EncodedParts::State => (m.cfg.z_state, m.dims.1),
-                    EncodedParts::Action => (m.dims.0, m.cfg.z_action),
+                    EncodedParts::Both => (zs, za),
+                    EncodedParts::State => (zs, m.dims.1),
+                    EncodedParts::Action => (m.dims.0, za),
                 };
                 s + a
             }
@@ -116,9 +118,15 @@ impl Featurizer {
         let posteriors = match self {
             Featurizer::Raw { .. } => None,
             Featurizer::Latent { model: m, .. } => {
+                // Pruned dimensions (`repr.prune_snr`) are left out: the prior's noise alone.
                 let (zs, ss) = m.state_posteriors(s, c)?;
                 let (za, sa) = m.action_posteriors(a, c)?;
-                Some([zs, ss, za, sa])
+                Some([
+                    m.kept_columns(zs, true),
+                    m.kept_columns(ss, true),
+                    m.kept_columns(za, false),
+                    m.kept_columns(sa, false),
+                ])
             }
         };
         Ok(Encoded {
@@ -174,7 +182,7 @@ impl Encoded<'_> {
         }
         // The noise is drawn for both halves whatever `parts` says, so that a split run's
         // encoded half sees the same draws as the paper's.
-        let (mut ds, mut da) = (m.cfg.z_state, m.cfg.z_action);
+        let (mut ds, mut da) = m.kept_dims();
         match parts {
             EncodedParts::Both => {}
             EncodedParts::State => (za, da) = (self.a.to_vec(), ad),
@@ -221,6 +229,24 @@ mod tests {
         assert_eq!(rows(EncodedParts::State), (3, state));
         let action: Vec<f32> = [&s[..4], &za[..3], &s[4..], &za[3..]].concat();
         assert_eq!(rows(EncodedParts::Action), (7, action));
+        let mut pruned = model();
+        pruned.active = Some(crate::repr::active::ActiveDims::from_ratios(
+            1.0,
+            vec![2.0, 0.5],
+            vec![0.1, 3.0, 1.5],
+        ));
+        let f = Featurizer::Latent {
+            model: Box::new(pruned),
+            sample: false,
+            parts: EncodedParts::Both,
+        };
+        let kept = f.rows(&s, &a, &c, &mut rand_pcg::Pcg32::seed_from_u64(1));
+        let kept_only: Vec<f32> = [&zs[..1], &za[1..3], &zs[2..3], &za[4..6]].concat();
+        assert_eq!(
+            (f.dim(), kept.unwrap()),
+            (3, kept_only),
+            "pruned dimensions left out"
+        );
         assert!("Action".parse::<EncodedParts>().unwrap() == EncodedParts::Action);
         let e = "posture".parse::<EncodedParts>().unwrap_err().to_string();
         assert!(e.contains("posture") && e.contains("both, state"), "{e}");

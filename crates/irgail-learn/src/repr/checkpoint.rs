@@ -43,7 +43,7 @@ impl ReprTrainer {
 
     /// Everything else a resumed run needs, as JSON.
     pub fn state_json(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut state = serde_json::json!({
             "cfg": self.model.cfg,
             "dims": self.model.dims,
             "norm": [self.model.norm.0, self.model.norm.1, self.model.norm.2],
@@ -52,7 +52,12 @@ impl ReprTrainer {
             "mine_ma": [self.mine_s.moving_average(), self.mine_a.moving_average()],
             "adversary_adam_steps": self.adversaries().map(|(_, a)| a.opt.step).collect::<Vec<_>>(),
             "rng": self.rng,
-        })
+        });
+        // Only where dimensions were pruned, so that other checkpoints stay as they were.
+        if let Some(active) = &self.model.active {
+            state["active"] = serde_json::json!(active);
+        }
+        state
     }
 
     /// Restores a checkpoint written from [`ReprTrainer::tensors`] and [`ReprTrainer::state_json`]

@@ -92,6 +92,19 @@ pub struct ReprConfig {
     /// The HSIC penalty's kernel on the codes (`coordinates` when missing).
     #[serde(default = "HsicKernel::coordinates")]
     pub hsic_kernel: HsicKernel,
+    /// Prune inactive code dimensions after training (`repr::active`; a labelled deviation, not
+    /// in the paper): a dimension whose signal-to-noise ratio Var(μ_d) / E[σ_d²] over the
+    /// training rows is below this carries (almost) nothing in its samples, its posterior being
+    /// the prior's, and from then on its posterior *is* N(0, 1): mean 0, standard deviation 1.
+    /// 0 (the default, and what a checkpoint without it means) prunes nothing.
+    #[serde(default)]
+    pub prune_snr: f64,
+    /// Steps that refit the decoders (Adam, `learning_rate`, `batch_per_robot`) to the pruned
+    /// codes after pruning, the encoders frozen, so that the reconstruction stops relying on
+    /// what the pruned dimensions carried (choice; 0, the default and what a checkpoint without
+    /// it means: none). The imitation reads the encoders only.
+    #[serde(default)]
+    pub prune_refit_steps: usize,
 }
 
 /// The kernel on the codes of the HSIC penalty (`repr::hsic`).
@@ -227,6 +240,8 @@ impl Default for ReprConfig {
             hsic: 0.0,
             hsic_codes: AdversaryCodes::Both,
             hsic_kernel: HsicKernel::Coordinates,
+            prune_snr: 0.0,
+            prune_refit_steps: 0,
         }
     }
 }
@@ -262,6 +277,7 @@ impl ReprConfig {
             ("dyn_weight_decay", self.dyn_weight_decay),
             ("c_adversary", self.c_adversary),
             ("hsic", self.hsic),
+            ("prune_snr", self.prune_snr),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(LearnError::config(f, v, "must be ≥ 0"));

@@ -1,6 +1,7 @@
 //! The invariant representation module (the paper's Section IV-B): state and action encoders
 //! conditioned on the robot's configuration, decoders, a latent dynamics model, and MINE
 //! estimates of I(z_s; c) and I(z_a; c) that the encoders minimise.
+pub mod active;
 pub mod adversary;
 mod by_hand;
 mod checkpoint;

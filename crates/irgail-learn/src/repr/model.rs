@@ -86,6 +86,9 @@ pub struct ReprModel {
     pub(crate) dyn_b: Tensor,
     /// Standardisation of states, actions and configurations.
     pub norm: (Standardizer, Standardizer, Standardizer),
+    /// The code dimensions kept after training (`cfg.prune_snr > 0`; `None`: all of them, as
+    /// during training): a pruned dimension's posterior is N(0, 1) for every input.
+    pub active: Option<super::active::ActiveDims>,
     device: Device,
 }
 
@@ -193,6 +196,7 @@ impl ReprModel {
             dyn_w,
             dyn_b,
             norm,
+            active: None,
             device: device.clone(),
         })
     }
@@ -214,10 +218,41 @@ impl ReprModel {
             serde_json::from_value(state["dims"].clone()).map_err(|e| bad(format!("dims: {e}")))?;
         let norm: (Standardizer, Standardizer, Standardizer) =
             serde_json::from_value(state["norm"].clone()).map_err(|e| bad(format!("norm: {e}")))?;
+        let active = match state.get("active") {
+            None | Some(serde_json::Value::Null) => None,
+            Some(v) => Some(
+                serde_json::from_value::<super::active::ActiveDims>(v.clone())
+                    .map_err(|e| bad(format!("active: {e}")))?,
+            ),
+        };
         let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(0);
-        let me = Self::new(cfg, dims, norm, &mut rng, device)?;
+        let mut me = Self::new(cfg, dims, norm, &mut rng, device)?;
         crate::checkpoint::load_into(&me.vars, "model.", tensors).map_err(bad)?;
+        if let Some(a) = &active {
+            a.check((me.cfg.z_state, me.cfg.z_action)).map_err(bad)?;
+        }
+        me.active = active;
         Ok(me)
+    }
+
+    /// Code dimensions the representation keeps (state, action): all of them unless pruned.
+    pub fn kept_dims(&self) -> (usize, usize) {
+        match &self.active {
+            None => (self.cfg.z_state, self.cfg.z_action),
+            Some(a) => a.counts(),
+        }
+    }
+
+    /// The kept columns of rows of a state code (`state`) or an action code: the rows as they
+    /// are unless dimensions were pruned.
+    pub fn kept_columns(&self, rows: Vec<f32>, state: bool) -> Vec<f32> {
+        let Some(a) = &self.active else {
+            return rows;
+        };
+        let keep = if state { &a.state } else { &a.action };
+        rows.chunks(keep.len())
+            .flat_map(|r| r.iter().zip(keep).filter(|(_, &k)| k).map(|(&v, _)| v))
+            .collect()
     }
 
     /// The device.
@@ -225,25 +260,39 @@ impl ReprModel {
         &self.device
     }
 
-    fn gaussian(out: Tensor, z: usize) -> Result<Gaussian> {
-        Ok(Gaussian {
+    /// The posterior from an encoder's output; with pruned dimensions (`active`), theirs set
+    /// to the prior N(0, 1) (mean 0, log-variance 0).
+    fn gaussian(&self, out: Tensor, z: usize, state: bool) -> Result<Gaussian> {
+        let g = Gaussian {
             mean: out.narrow(1, 0, z)?,
             logvar: out.narrow(1, z, z)?.clamp(-10.0, 10.0)?,
+        };
+        let Some(active) = &self.active else {
+            return Ok(g);
+        };
+        let keep = if state { &active.state } else { &active.action };
+        let mask: Vec<f32> = keep.iter().map(|&k| if k { 1.0 } else { 0.0 }).collect();
+        let mask = Tensor::from_vec(mask, (1, z), out.device())?;
+        Ok(Gaussian {
+            mean: g.mean.broadcast_mul(&mask)?,
+            logvar: g.logvar.broadcast_mul(&mask)?,
         })
     }
 
     /// Φ_s on standardised `s [B, obs]` and `c [B, cfg]`.
     pub fn encode_state(&self, s: &Tensor, c: &Tensor) -> Result<Gaussian> {
-        Self::gaussian(
+        self.gaussian(
             self.enc_s.forward(&Tensor::cat(&[s, c], D::Minus1)?)?,
             self.cfg.z_state,
+            true,
         )
     }
     /// Φ_a on standardised `a [B, act]` and `c`.
     pub fn encode_action(&self, a: &Tensor, c: &Tensor) -> Result<Gaussian> {
-        Self::gaussian(
+        self.gaussian(
             self.enc_a.forward(&Tensor::cat(&[a, c], D::Minus1)?)?,
             self.cfg.z_action,
+            false,
         )
     }
     /// Γ_s(z_s, c) → standardised s.

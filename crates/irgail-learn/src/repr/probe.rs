@@ -6,6 +6,7 @@
 //! held-out transitions and scored on the other half by R² = 1 − SSE/SST, averaged over the
 //! configuration's dimensions (those that vary). R² near 0: the features carry no recoverable
 //! information about c; near 1: c can be read off.
+use super::active::snr;
 use super::data::gather;
 use super::model::Standardizer;
 use super::train::ReprTrainer;
@@ -166,6 +167,15 @@ pub struct InvarianceReport {
     /// design.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub random_rows: Option<RandomRowsReport>,
+    /// Var(μ_d) / E[σ_d²] of each state-code dimension on the held-out rows, as the codes are
+    /// used (a pruned dimension reads 0): which dimensions carry anything in their samples.
+    pub snr_state: Vec<f64>,
+    /// The same of each action-code dimension.
+    pub snr_action: Vec<f64>,
+    /// The pruning of inactive dimensions (`prune_snr > 0`; absent otherwise): the threshold,
+    /// the masks and the training rows' ratios that decided them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pruned: Option<super::active::ActiveDims>,
 }
 
 /// [`InvarianceReport::random_rows`].
@@ -195,11 +205,13 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
         c,
     } = h.batch(&rows, &dev)?;
     let m = &tr.model;
-    let (ms, ma, ms2) = (
-        m.encode_state(&s, &c)?.mean,
-        m.encode_action(&a, &c)?.mean,
-        m.encode_state(&s2, &c)?.mean,
-    );
+    let (gs, ga) = (m.encode_state(&s, &c)?, m.encode_action(&a, &c)?);
+    let ratios = |g: &super::model::Gaussian, z: usize| -> Result<Vec<f64>> {
+        let sd = (&g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?;
+        Ok(snr(&g.mean.flatten_all()?.to_vec1::<f32>()?, &sd, z))
+    };
+    let (snr_state, snr_action) = (ratios(&gs, m.cfg.z_state)?, ratios(&ga, m.cfg.z_action)?);
+    let (ms, ma, ms2) = (gs.mean, ga.mean, m.encode_state(&s2, &c)?.mean);
     let sq = |x: &Tensor, y: &Tensor| -> Result<f64> {
         Ok(x.sub(y)?.sqr()?.sum(1)?.mean_all()?.to_scalar::<f32>()? as f64 * 0.5)
     };
@@ -254,6 +266,9 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
             seed + 7,
         )?,
         random_rows,
+        snr_state,
+        snr_action,
+        pruned: m.active.clone(),
     })
 }
 
