@@ -141,10 +141,11 @@ impl ReprTrainer {
 }
 
 impl ReprTrainer {
-    /// `cfg.prune_refit_steps` steps on the decoders alone (a fresh Adam over Γ_s and Γ_a at
-    /// `learning_rate`), on the training loss's reconstruction terms λ_recon·(‖Γ_s(z_s) − s‖² +
-    /// ‖Γ_s(z_s') − s'‖²)/2 + ‖Γ_a(z_a) − a‖²/2 with samples of the (pruned) encoders, which
-    /// receive no gradient; a no-op without pruning. Deterministic: batches and noise come
+    /// `cfg.prune_refit_steps` steps on the decoders and the latent dynamics alone (a fresh Adam
+    /// over Γ_s, Γ_a and F at `learning_rate`), on the training loss's terms without the
+    /// encoders' (KL, MI): λ_recon·(‖Γ_s(z_s) − s‖² + ‖Γ_s(z_s') − s'‖²)/2 + ‖Γ_a(z_a) − a‖²/2 +
+    /// λ_dyn·‖F(z_s, z_a) − z_s'‖²/2 + F's weight decay, with samples of the (pruned) encoders,
+    /// which receive no gradient; a no-op without pruning. Deterministic: batches and noise come
     /// from the trainer's generator.
     pub fn refit_decoders(&mut self) -> Result<()> {
         let steps = self.model.cfg.prune_refit_steps;
@@ -153,7 +154,7 @@ impl ReprTrainer {
         }
         let decoders: Vec<_> = crate::adam::named_vars(&self.model.vars)
             .into_iter()
-            .filter(|(k, _)| k.starts_with("dec_"))
+            .filter(|(k, _)| k.starts_with("dec_") || k.starts_with("dyn."))
             .collect();
         let mut opt = crate::adam::Adam::new(decoders, self.model.cfg.learning_rate, 1e-8)?;
         let dev = self.model.device().clone();
@@ -175,6 +176,9 @@ impl ReprTrainer {
             let rec =
                 (sq(&m.decode_state(&z_s, &c)?, &s)? + sq(&m.decode_state(&z_s2, &c)?, &s_next)?)?;
             let loss = ((rec * m.cfg.lambda_recon)? + sq(&m.decode_action(&z_a, &c)?, &a)?)?;
+            let dynamics = (sq(&m.dynamics(&z_s, &z_a)?, &z_s2)? * m.cfg.lambda_dyn)?;
+            let decay = (m.dynamics_l2()? * m.cfg.dyn_weight_decay)?;
+            let loss = ((loss + dynamics)? + decay)?;
             self.check_finite(loss.to_scalar::<f32>()? as f64)?;
             opt.step(&loss.backward()?, None)?;
         }
@@ -293,12 +297,31 @@ mod tests {
         v.to_scalar::<f32>().unwrap() as f64 * 0.5
     }
 
-    /// Refitting after pruning moves the decoders only: the encoders' posteriors are bit-for-bit
-    /// the pruned ones, and the decoders, which had learnt to read the pruned dimensions,
-    /// reconstruct the states better from the kept ones than before the refit. Without pruning
-    /// it changes nothing.
+    /// ½‖F(μ_s, μ_a) − μ_s'‖² on the training rows.
+    fn dynamics_error(tr: &ReprTrainer) -> f64 {
+        let rows: Vec<usize> = (0..tr.train.c.len()).collect();
+        let r = tr.train.batch(&rows, &Device::Cpu).unwrap();
+        let m = &tr.model;
+        let mu = |s: &candle_core::Tensor| m.encode_state(s, &r.c).unwrap().mean;
+        let pred = m
+            .dynamics(&mu(&r.s), &m.encode_action(&r.a, &r.c).unwrap().mean)
+            .unwrap();
+        let v = pred
+            .sub(&mu(&r.s_next))
+            .unwrap()
+            .sqr()
+            .unwrap()
+            .sum(1)
+            .unwrap();
+        v.mean_all().unwrap().to_scalar::<f32>().unwrap() as f64 * 0.5
+    }
+
+    /// Refitting after pruning moves the decoders and F only: the encoders' posteriors are
+    /// bit-for-bit the pruned ones, and the decoders and F, which had learnt to read the pruned
+    /// dimensions, reconstruct the states and predict the next codes better from the kept ones
+    /// than before the refit. Without pruning it changes nothing.
     #[test]
-    fn refitting_moves_the_decoders_only_and_lowers_the_reconstruction_error() {
+    fn refitting_moves_the_decoders_and_dynamics_and_lowers_their_errors() {
         let cfg = ReprConfig {
             steps: 300,
             prune_refit_steps: 300,
@@ -319,13 +342,18 @@ mod tests {
         tr.prune_inactive().unwrap();
         let (s, c) = ([0.3f32, -0.2, 1.4, 0.9], [0.0f32, 2.0]);
         let posterior = tr.model.state_posteriors(&s, &c).unwrap();
-        let pruned = rec_state(&tr);
+        let (pruned, pruned_dyn) = (rec_state(&tr), dynamics_error(&tr));
         tr.refit_decoders().unwrap();
         assert_eq!(tr.model.state_posteriors(&s, &c).unwrap(), posterior);
         let refit = rec_state(&tr);
         assert!(
             refit < pruned,
             "refit {refit} vs pruned {pruned} (trained {before_any})"
+        );
+        let refit_dyn = dynamics_error(&tr);
+        assert!(
+            refit_dyn < pruned_dyn,
+            "F: refit {refit_dyn} vs pruned {pruned_dyn}"
         );
     }
 
