@@ -46,8 +46,11 @@ pub enum Featurizer {
         act_dim: usize,
     },
     /// (z_s, z_a) from a frozen representation module's encoders Φ_s(s, c), Φ_a(a, c) (IR-GAIL):
-    /// samples of the posteriors when `sample`, their means otherwise; of a pruned
-    /// representation (`repr.prune_snr`), the kept dimensions only.
+    /// samples of the posteriors when `sample`, their means otherwise. A pruned dimension
+    /// (`repr.prune_snr`) is still there, its posterior the prior: a standard normal draw, or 0
+    /// with the means. Choice, measured: leaving the pruned dimensions out made the
+    /// discriminator stronger and a Swimmer (K) run fail (docs/results.md, "Pruning the codes'
+    /// dead dimensions").
     ///
     /// Choice: samples by default. The invariance is trained and measured on samples (MINE and
     /// the probe see reparameterised z); the means still carry c (a probe reads c from them, see
@@ -79,11 +82,10 @@ impl Featurizer {
             Featurizer::Latent {
                 model: m, parts, ..
             } => {
-                let (zs, za) = m.kept_dims();
                 let (s, a) = match parts {
-                    EncodedParts::Both => (zs, za),
-                    EncodedParts::State => (zs, m.dims.1),
-                    EncodedParts::Action => (m.dims.0, za),
+                    EncodedParts::Both => (m.cfg.z_state, m.cfg.z_action),
+                    EncodedParts::State => (m.cfg.z_state, m.dims.1),
+                    EncodedParts::Action => (m.dims.0, m.cfg.z_action),
                 };
                 s + a
             }
@@ -118,15 +120,9 @@ impl Featurizer {
         let posteriors = match self {
             Featurizer::Raw { .. } => None,
             Featurizer::Latent { model: m, .. } => {
-                // Pruned dimensions (`repr.prune_snr`) are left out: the prior's noise alone.
                 let (zs, ss) = m.state_posteriors(s, c)?;
                 let (za, sa) = m.action_posteriors(a, c)?;
-                Some([
-                    m.kept_columns(zs, true),
-                    m.kept_columns(ss, true),
-                    m.kept_columns(za, false),
-                    m.kept_columns(sa, false),
-                ])
+                Some([zs, ss, za, sa])
             }
         };
         Ok(Encoded {
@@ -182,7 +178,7 @@ impl Encoded<'_> {
         }
         // The noise is drawn for both halves whatever `parts` says, so that a split run's
         // encoded half sees the same draws as the paper's.
-        let (mut ds, mut da) = m.kept_dims();
+        let (mut ds, mut da) = (m.cfg.z_state, m.cfg.z_action);
         match parts {
             EncodedParts::Both => {}
             EncodedParts::State => (za, da) = (self.a.to_vec(), ad),
@@ -240,12 +236,18 @@ mod tests {
             sample: false,
             parts: EncodedParts::Both,
         };
-        let kept = f.rows(&s, &a, &c, &mut rand_pcg::Pcg32::seed_from_u64(1));
-        let kept_only: Vec<f32> = [&zs[..1], &za[1..3], &zs[2..3], &za[4..6]].concat();
+        let rows = f.rows(&s, &a, &c, &mut rand_pcg::Pcg32::seed_from_u64(1));
+        let zero_pruned: Vec<f32> = [
+            &[zs[0], 0.0, 0.0][..],
+            &za[1..3],
+            &[zs[2], 0.0, 0.0],
+            &za[4..6],
+        ]
+        .concat();
         assert_eq!(
-            (f.dim(), kept.unwrap()),
-            (3, kept_only),
-            "pruned dimensions left out"
+            (f.dim(), rows.unwrap()),
+            (5, zero_pruned),
+            "pruned dimensions stay, their means 0"
         );
         assert!("Action".parse::<EncodedParts>().unwrap() == EncodedParts::Action);
         let e = "posture".parse::<EncodedParts>().unwrap_err().to_string();

@@ -235,26 +235,6 @@ impl ReprModel {
         Ok(me)
     }
 
-    /// Code dimensions the representation keeps (state, action): all of them unless pruned.
-    pub fn kept_dims(&self) -> (usize, usize) {
-        match &self.active {
-            None => (self.cfg.z_state, self.cfg.z_action),
-            Some(a) => a.counts(),
-        }
-    }
-
-    /// The kept columns of rows of a state code (`state`) or an action code: the rows as they
-    /// are unless dimensions were pruned.
-    pub fn kept_columns(&self, rows: Vec<f32>, state: bool) -> Vec<f32> {
-        let Some(a) = &self.active else {
-            return rows;
-        };
-        let keep = if state { &a.state } else { &a.action };
-        rows.chunks(keep.len())
-            .flat_map(|r| r.iter().zip(keep).filter(|(_, &k)| k).map(|(&v, _)| v))
-            .collect()
-    }
-
     /// The device.
     pub fn device(&self) -> &Device {
         &self.device
