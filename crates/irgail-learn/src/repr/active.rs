@@ -192,34 +192,9 @@ mod tests {
     use crate::repr::{ReprConfig, ReprModel};
     use candle_core::Device;
     use irgail_core::dataset::Transitions;
-    use rand::{Rng, SeedableRng};
 
-    /// Three robots (c = 0, 1, 2) whose states are shifted copies of each other.
     fn three_robots() -> Transitions {
-        let mut t = Transitions::new(2, 1, 1);
-        let mut rng = rand_pcg::Pcg32::seed_from_u64(5);
-        for r in 0..3u32 {
-            for k in 0..200 {
-                let s = [
-                    rng.random_range(-1.0..1.0) + r as f64,
-                    rng.random_range(-1.0..1.0),
-                ];
-                let a = [rng.random_range(-1.0..1.0)];
-                let s2 = [s[0] + 0.1 * a[0], s[1]];
-                t.push(
-                    &s,
-                    &a,
-                    &s2,
-                    &[r as f64],
-                    0.0,
-                    false,
-                    k % 50 == 49,
-                    k / 50,
-                    r,
-                );
-            }
-        }
-        t
+        crate::repr::train::tests::robots(3)
     }
 
     /// After a short training run: a threshold at the action code's median ratio prunes exactly

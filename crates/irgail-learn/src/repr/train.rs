@@ -408,7 +408,7 @@ fn mine_robots(rows: MineRows, info: &DataInfo, train: &ReprData) -> Result<Opti
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::config::{AdversaryCodes, HsicKernel};
     use super::*;
     use candle_core::Tensor;
@@ -419,7 +419,7 @@ mod tests {
     }
 
     /// `n` robots (c = 0, 1, …) whose states are shifted copies of each other.
-    fn robots(n: u32) -> Transitions {
+    pub(crate) fn robots(n: u32) -> Transitions {
         let mut t = Transitions::new(2, 1, 1);
         let mut rng = Pcg32::seed_from_u64(3);
         for r in 0..n {
