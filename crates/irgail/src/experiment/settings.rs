@@ -29,10 +29,11 @@ pub enum Protocol {
     /// rollouts it is arm `ours2`, this protocol before 2026-12-15), and 40 discriminator steps
     /// per iteration where the discriminator reads the codes (IR-GAIL and its ablations; GAIL
     /// and TPIL keep the authors' 10: docs/results.md, "The discriminator's strength decides
-    /// the failed seeds"; 10 for every method before 2026-12-17), 8 reward samples for those
-    /// (since 2026-12-20), and the codes' dead dimensions pruned to the prior
-    /// (`repr.prune_snr=0.01`, since 2026-12-21: docs/results.md, "Pruning the codes' dead
-    /// dimensions").
+    /// the failed seeds"; 10 for every method before 2026-12-17), and 8 reward samples for
+    /// those (since 2026-12-20). Not the pruning of the codes' dead dimensions
+    /// (`repr.prune_snr`): it makes the means invariant, but IR-GAIL imitated a little worse
+    /// with it in all six cells measured (docs/results.md, "Pruning the codes' dead
+    /// dimensions"; the default at a3d58d0 only).
     Ours,
 }
 
@@ -65,7 +66,6 @@ impl Protocol {
             "disc.reward=gail",
             "imitate.latent_disc_updates=40",
             "imitate.latent_reward_samples=8",
-            "repr.prune_snr=0.01",
         ];
         match self {
             Protocol::Paper => paper.map(String::from).to_vec(),
@@ -402,8 +402,14 @@ mod tests {
         );
         assert_eq!(ours.data.random_region, RandomRegion::BallAndSpace);
         assert!(ours.repr.contains(&"mine_rows=random".to_string()));
-        assert!(ours.repr.contains(&"prune_snr=0.01".to_string()));
-        assert!(!s.repr.iter().any(|l| l.starts_with("prune_snr")), "paper");
+        assert!(
+            !ours
+                .repr
+                .iter()
+                .chain(&s.repr)
+                .any(|l| l.starts_with("prune_snr")),
+            "no pruning unless asked for"
+        );
         let ours2 = Settings::new(Protocol::Ours, &["data.target_rollouts=false".into()]).unwrap();
         assert!(!ours2.data.target_rollouts, "the user's --set wins");
         assert_eq!(s.data.space_robot_count(), 16);
