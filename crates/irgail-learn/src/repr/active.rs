@@ -102,6 +102,13 @@ pub fn snr(mean: &[f32], sd: &[f32], dim: usize) -> Vec<f64> {
         .collect()
 }
 
+/// [`snr`] of a batch of posteriors with `z` dimensions.
+pub(crate) fn posterior_snr(g: &super::model::Gaussian, z: usize) -> Result<Vec<f64>> {
+    let mean = g.mean.flatten_all()?.to_vec1::<f32>()?;
+    let sd = (&g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?;
+    Ok(snr(&mean, &sd, z))
+}
+
 impl ReprTrainer {
     /// Measures every code dimension's ratio on the training rows and, with
     /// `cfg.prune_snr > 0`, prunes those below it (`model.active`); without, leaves every
@@ -128,13 +135,8 @@ impl ReprTrainer {
         let st = candle_core::Tensor::from_vec(s, (k, od), &dev)?;
         let at = candle_core::Tensor::from_vec(a, (k, ad), &dev)?;
         let ct = candle_core::Tensor::from_vec(c, (k, cd), &dev)?;
-        let ratios = |g: super::model::Gaussian, z: usize| -> Result<Vec<f64>> {
-            let mean = g.mean.flatten_all()?.to_vec1::<f32>()?;
-            let sd = (g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?;
-            Ok(snr(&mean, &sd, z))
-        };
-        let state = ratios(m.encode_state(&st, &ct)?, m.cfg.z_state)?;
-        let action = ratios(m.encode_action(&at, &ct)?, m.cfg.z_action)?;
+        let state = posterior_snr(&m.encode_state(&st, &ct)?, m.cfg.z_state)?;
+        let action = posterior_snr(&m.encode_action(&at, &ct)?, m.cfg.z_action)?;
         self.model.active = Some(ActiveDims::from_ratios(threshold, state, action));
         Ok(())
     }

@@ -6,7 +6,7 @@
 //! held-out transitions and scored on the other half by R² = 1 − SSE/SST, averaged over the
 //! configuration's dimensions (those that vary). R² near 0: the features carry no recoverable
 //! information about c; near 1: c can be read off.
-use super::active::snr;
+use super::active::posterior_snr;
 use super::data::gather;
 use super::model::Standardizer;
 use super::train::ReprTrainer;
@@ -206,11 +206,8 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     } = h.batch(&rows, &dev)?;
     let m = &tr.model;
     let (gs, ga) = (m.encode_state(&s, &c)?, m.encode_action(&a, &c)?);
-    let ratios = |g: &super::model::Gaussian, z: usize| -> Result<Vec<f64>> {
-        let sd = (&g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?;
-        Ok(snr(&g.mean.flatten_all()?.to_vec1::<f32>()?, &sd, z))
-    };
-    let (snr_state, snr_action) = (ratios(&gs, m.cfg.z_state)?, ratios(&ga, m.cfg.z_action)?);
+    let snr_state = posterior_snr(&gs, m.cfg.z_state)?;
+    let snr_action = posterior_snr(&ga, m.cfg.z_action)?;
     let (ms, ma, ms2) = (gs.mean, ga.mean, m.encode_state(&s2, &c)?.mean);
     let sq = |x: &Tensor, y: &Tensor| -> Result<f64> {
         Ok(x.sub(y)?.sqr()?.sum(1)?.mean_all()?.to_scalar::<f32>()? as f64 * 0.5)
