@@ -16,15 +16,12 @@ use serde::{Deserialize, Serialize};
 /// Rows of the training data the ratios are measured on (evenly spaced; all when fewer).
 const MEASURED_ROWS: usize = 20_000;
 
-/// Which code dimensions are kept, and the ratios that decided it.
+/// The pruning of a representation: the threshold and the ratios that decide which code
+/// dimensions are kept ([`ActiveDims::kept`]; the masks are derived, not stored).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ActiveDims {
     /// The threshold.
     pub threshold: f64,
-    /// Kept state-code dimensions.
-    pub state: Vec<bool>,
-    /// Kept action-code dimensions.
-    pub action: Vec<bool>,
     /// Var(μ_d) / E[σ_d²] of each state-code dimension on the training rows.
     pub state_snr: Vec<f64>,
     /// The same of each action-code dimension.
@@ -32,43 +29,46 @@ pub struct ActiveDims {
 }
 
 impl ActiveDims {
-    /// Keeps the dimensions whose ratio reaches `threshold`, and of a code where none does, the
-    /// one with the largest ratio (a code keeps at least one dimension).
+    /// The pruning at `threshold` of codes with these ratios.
     pub fn from_ratios(threshold: f64, state_snr: Vec<f64>, action_snr: Vec<f64>) -> Self {
-        let keep = |r: &[f64]| -> Vec<bool> {
-            let mut k: Vec<bool> = r.iter().map(|&x| x >= threshold).collect();
-            if !k.contains(&true) {
-                let best = (0..r.len()).max_by(|&i, &j| r[i].total_cmp(&r[j]));
-                if let Some(b) = best {
-                    k[b] = true;
-                }
-            }
-            k
-        };
         Self {
             threshold,
-            state: keep(&state_snr),
-            action: keep(&action_snr),
             state_snr,
             action_snr,
         }
     }
 
-    /// Kept state and action dimensions.
-    pub fn counts(&self) -> (usize, usize) {
-        let n = |k: &[bool]| k.iter().filter(|&&x| x).count();
-        (n(&self.state), n(&self.action))
+    /// The kept dimensions of the state code (`state`) or the action code: those whose ratio
+    /// reaches the threshold, and of a code where none does, the one with the largest ratio (a
+    /// code keeps at least one dimension).
+    pub fn kept(&self, state: bool) -> Vec<bool> {
+        let r = if state {
+            &self.state_snr
+        } else {
+            &self.action_snr
+        };
+        let mut k: Vec<bool> = r.iter().map(|&x| x >= self.threshold).collect();
+        if !k.contains(&true) {
+            if let Some(b) = (0..r.len()).max_by(|&i, &j| r[i].total_cmp(&r[j])) {
+                k[b] = true;
+            }
+        }
+        k
     }
 
-    /// That the masks fit codes of `z` (state, action) dimensions.
+    /// Kept state and action dimensions.
+    pub fn counts(&self) -> (usize, usize) {
+        let n = |state| self.kept(state).iter().filter(|&&x| x).count();
+        (n(true), n(false))
+    }
+
+    /// That the ratios fit codes of `z` (state, action) dimensions.
     pub fn check(&self, z: (usize, usize)) -> std::result::Result<(), String> {
-        if (self.state.len(), self.action.len()) != z {
+        let have = (self.state_snr.len(), self.action_snr.len());
+        if have != z {
             return Err(format!(
-                "masks of {} state and {} action dimensions for codes of {} and {}",
-                self.state.len(),
-                self.action.len(),
-                z.0,
-                z.1
+                "ratios of {} state and {} action dimensions for codes of {} and {}",
+                have.0, have.1, z.0, z.1
             ));
         }
         Ok(())
@@ -236,7 +236,7 @@ mod tests {
             "the ratios of the unpruned codes"
         );
         let expect: Vec<bool> = ratios.iter().map(|&r| r >= median).collect();
-        assert_eq!(active.action, expect);
+        assert_eq!(active.kept(false), expect);
         assert!(
             expect.contains(&false) && expect.contains(&true),
             "{ratios:?}"
@@ -253,7 +253,7 @@ mod tests {
         }
         let (ms, _) = tr.model.state_posteriors(&s, &c).unwrap();
         for (i, (&m, &m0)) in ms.iter().zip(&ms0).enumerate() {
-            let kept = active.state[i % tr.model.cfg.z_state];
+            let kept = active.kept(true)[i % tr.model.cfg.z_state];
             assert_eq!(m, if kept { m0 } else { 0.0 });
         }
 
@@ -352,16 +352,16 @@ mod tests {
     #[test]
     fn the_threshold_keeps_what_reaches_it() {
         let a = ActiveDims::from_ratios(0.01, vec![0.5, 0.01, 0.0099], vec![1e-4, 3.0]);
-        assert_eq!(a.state, vec![true, true, false]);
-        assert_eq!(a.action, vec![false, true]);
+        assert_eq!(a.kept(true), vec![true, true, false]);
+        assert_eq!(a.kept(false), vec![false, true]);
         assert_eq!(a.counts(), (2, 1));
         let none_reach = ActiveDims::from_ratios(1.0, vec![0.2, 0.7, 0.1], vec![0.5]);
         assert_eq!(
-            none_reach.state,
+            none_reach.kept(true),
             vec![false, true, false],
             "the largest stays"
         );
-        assert_eq!(none_reach.action, vec![true]);
+        assert_eq!(none_reach.kept(false), vec![true]);
         assert!(a.check((3, 2)).is_ok());
         let e = a.check((3, 8)).unwrap_err();
         assert!(

@@ -101,8 +101,8 @@ pub struct ReprConfig {
     pub prune_snr: f64,
     /// Steps that refit the decoders and the latent dynamics (Adam, `learning_rate`,
     /// `batch_per_robot`) to the pruned codes after pruning, the encoders frozen, so that they
-    /// stop relying on what the pruned dimensions carried (choice; 0, the default and what a checkpoint without
-    /// it means: none). The imitation reads the encoders only.
+    /// stop relying on what the pruned dimensions carried (choice; 0, the default and what a
+    /// checkpoint without it means: none). The imitation reads the encoders only.
     #[serde(default)]
     pub prune_refit_steps: usize,
 }

@@ -250,7 +250,7 @@ impl ReprModel {
         let Some(active) = &self.active else {
             return Ok(g);
         };
-        let keep = if state { &active.state } else { &active.action };
+        let keep = active.kept(state);
         let mask: Vec<f32> = keep.iter().map(|&k| if k { 1.0 } else { 0.0 }).collect();
         let mask = Tensor::from_vec(mask, (1, z), out.device())?;
         Ok(Gaussian {

@@ -172,8 +172,8 @@ pub struct InvarianceReport {
     pub snr_state: Vec<f64>,
     /// The same of each action-code dimension.
     pub snr_action: Vec<f64>,
-    /// The pruning of inactive dimensions (`prune_snr > 0`; absent otherwise): the threshold,
-    /// the masks and the training rows' ratios that decided them.
+    /// The pruning of inactive dimensions (`prune_snr > 0`; absent otherwise): the threshold
+    /// and the training rows' ratios that decide the kept dimensions.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pruned: Option<super::active::ActiveDims>,
 }
@@ -208,7 +208,8 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     let (gs, ga) = (m.encode_state(&s, &c)?, m.encode_action(&a, &c)?);
     let snr_state = posterior_snr(&gs, m.cfg.z_state)?;
     let snr_action = posterior_snr(&ga, m.cfg.z_action)?;
-    let (ms, ma, ms2) = (gs.mean, ga.mean, m.encode_state(&s2, &c)?.mean);
+    let (ms, ma) = (gs.mean.clone(), ga.mean.clone());
+    let ms2 = m.encode_state(&s2, &c)?.mean;
     let sq = |x: &Tensor, y: &Tensor| -> Result<f64> {
         Ok(x.sub(y)?.sqr()?.sum(1)?.mean_all()?.to_scalar::<f32>()? as f64 * 0.5)
     };
@@ -222,8 +223,8 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     // (almost) no information about c, but a probe on means alone would still find it.
     let flat = |t: &Tensor| -> Result<Vec<f32>> { Ok(t.flatten_all()?.to_vec1::<f32>()?) };
     let mut rng = rand_pcg::Pcg32::seed_from_u64(seed ^ 0x5eed);
-    let zs = flat(&m.encode_state(&s, &c)?.sample(&mut rng)?)?;
-    let za = flat(&m.encode_action(&a, &c)?.sample(&mut rng)?)?;
+    let zs = flat(&gs.sample(&mut rng)?)?;
+    let za = flat(&ga.sample(&mut rng)?)?;
     let cv = flat(&c)?;
     let (ms_v, ma_v) = (flat(&ms)?, flat(&ma)?);
     let (od, ad, cd) = h.dims;
