@@ -9,7 +9,9 @@ use crate::csv_log;
 use crate::expert::code_version;
 use anyhow::{bail, Result};
 use candle_core::Device;
-use irgail_core::dataset;
+use irgail_core::dataset::{self, Transitions};
+use irgail_learn::repr::align::RobotAlignment;
+use irgail_learn::repr::data::split_holdout;
 use irgail_learn::repr::probe::{mean_r2, report, InvarianceReport};
 use irgail_learn::repr::{DataInfo, ReprConfig, ReprLosses, ReprTrainer};
 use irgail_robots::Family;
@@ -63,6 +65,69 @@ pub fn data_info(family: Family, header: &dataset::DatasetHeader) -> DataInfo {
                 .collect(),
         ),
     }
+}
+
+/// The per-robot alignment of `tr`'s trained codes (`repr.align_robots`): each random-policy
+/// robot of the data measured on its training rows (not the held-out ones the report reads),
+/// and the experts' robots on the random-policy rollouts of the data folder's TPIL negatives
+/// (`negatives.safetensors`, when it is there).
+fn alignment(
+    tr: &ReprTrainer,
+    data: &Transitions,
+    info: &DataInfo,
+    dir: &std::path::Path,
+    family: Family,
+    obs_mode: &str,
+) -> Result<RobotAlignment> {
+    let random = info.random_robot.as_deref().unwrap_or(&[]);
+    let (train_rows, _) = split_holdout(data, tr.model.cfg.holdout_fraction);
+    let rows: Vec<usize> = train_rows
+        .into_iter()
+        .filter(|&i| random.get(data.robot[i] as usize) == Some(&true))
+        .collect();
+    let path = dir.join("negatives.safetensors");
+    let negatives = if path.exists() {
+        let (n, h) = dataset::load(&path)?;
+        if h.family != family.name() || h.obs_mode != obs_mode {
+            bail!(
+                "{}: negatives of {} ({}) beside representation data of {family} ({obs_mode})",
+                path.display(),
+                h.family,
+                h.obs_mode
+            );
+        }
+        Some(n)
+    } else {
+        None
+    };
+    let mut sources = vec![(data, rows)];
+    if let Some(n) = &negatives {
+        sources.push((n, (0..n.robot.len()).collect()));
+    }
+    let mut al = RobotAlignment { robots: Vec::new() };
+    for (t, rows) in sources {
+        let mut by: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
+        for i in rows {
+            by.entry(t.robot[i]).or_default().push(i);
+        }
+        for rows in by.values() {
+            let pick = |v: &[f32], w: usize| {
+                rows.iter()
+                    .flat_map(|&i| v[i * w..(i + 1) * w].to_vec())
+                    .collect::<Vec<f32>>()
+            };
+            let m = tr.model.robot_moments(
+                &pick(&t.s, t.obs_dim),
+                &pick(&t.a, t.act_dim),
+                &pick(&t.c, t.cfg_dim),
+            )?;
+            al.insert(m);
+        }
+    }
+    if al.robots.is_empty() {
+        bail!("repr.align_robots: the data has no random-policy rows to align the codes with");
+    }
+    Ok(al)
 }
 
 /// `irgail train-repr`: trains and prints the invariance report.
@@ -187,6 +252,18 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
     save(&tr, "checkpoint")?;
     tr.prune_inactive()?;
     tr.refit_decoders()?;
+    tr.model.align = if cfg.align_robots {
+        Some(alignment(
+            &tr,
+            &data,
+            &info,
+            &args.data,
+            family,
+            &header.obs_mode,
+        )?)
+    } else {
+        None
+    };
     save(&tr, "repr")?;
     let rep = report(&tr, args.seed + 17)?;
     let text = serde_json::to_string_pretty(&rep)?;

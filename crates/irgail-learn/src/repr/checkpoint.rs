@@ -57,6 +57,9 @@ impl ReprTrainer {
         if let Some(active) = &self.model.active {
             state["active"] = serde_json::json!(active);
         }
+        if let Some(align) = &self.model.align {
+            state["align"] = serde_json::json!(align);
+        }
         state
     }
 

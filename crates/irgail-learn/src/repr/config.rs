@@ -105,6 +105,14 @@ pub struct ReprConfig {
     /// checkpoint without it means: none). The imitation reads the encoders only.
     #[serde(default)]
     pub prune_refit_steps: usize,
+    /// Align the codes to each robot after training (`repr::align`; a labelled deviation, not
+    /// in the paper): every robot's codes shifted and scaled by their moments on its
+    /// random-policy rows (the representation data's random robots, and the experts' robots
+    /// from the data's TPIL negatives), so that no robot's codes sit apart from another's in
+    /// mean or spread. Encoding a robot without such rows is then an error. Off by default (and
+    /// in a checkpoint without it).
+    #[serde(default)]
+    pub align_robots: bool,
 }
 
 /// The kernel on the codes of the HSIC penalty (`repr::hsic`).
@@ -242,6 +250,7 @@ impl Default for ReprConfig {
             hsic_kernel: HsicKernel::Coordinates,
             prune_snr: 0.0,
             prune_refit_steps: 0,
+            align_robots: false,
         }
     }
 }

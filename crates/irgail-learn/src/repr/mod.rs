@@ -3,6 +3,7 @@
 //! estimates of I(z_s; c) and I(z_a; c) that the encoders minimise.
 pub mod active;
 pub mod adversary;
+pub mod align;
 mod by_hand;
 mod checkpoint;
 pub mod config;

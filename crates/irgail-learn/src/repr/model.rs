@@ -89,6 +89,10 @@ pub struct ReprModel {
     /// The code dimensions kept after training (`cfg.prune_snr > 0`; `None`: all of them, as
     /// during training): a pruned dimension's posterior is N(0, 1) for every input.
     pub active: Option<super::active::ActiveDims>,
+    /// The per-robot alignment of the codes (`cfg.align_robots`; `None`: the codes as the
+    /// encoders give them, as during training), applied where codes leave the module: the
+    /// posteriors of [`ReprModel::state_posteriors`] and the like, and the invariance probes.
+    pub align: Option<super::align::RobotAlignment>,
     device: Device,
 }
 
@@ -197,6 +201,7 @@ impl ReprModel {
             dyn_b,
             norm,
             active: None,
+            align: None,
             device: device.clone(),
         })
     }
@@ -225,13 +230,25 @@ impl ReprModel {
                     .map_err(|e| bad(format!("active: {e}")))?,
             ),
         };
+        let align = match state.get("align") {
+            None | Some(serde_json::Value::Null) => None,
+            Some(v) => Some(
+                serde_json::from_value::<super::align::RobotAlignment>(v.clone())
+                    .map_err(|e| bad(format!("align: {e}")))?,
+            ),
+        };
         let mut rng = <rand_pcg::Pcg32 as rand::SeedableRng>::seed_from_u64(0);
         let mut me = Self::new(cfg, dims, norm, &mut rng, device)?;
         crate::checkpoint::load_into(&me.vars, "model.", tensors).map_err(bad)?;
         if let Some(a) = &active {
             a.check((me.cfg.z_state, me.cfg.z_action)).map_err(bad)?;
         }
+        if let Some(a) = &align {
+            a.check((me.cfg.z_state, me.cfg.z_action), dims.2)
+                .map_err(bad)?;
+        }
         me.active = active;
+        me.align = align;
         Ok(me)
     }
 
@@ -325,33 +342,119 @@ impl ReprModel {
     }
 
     /// Mean state representations of raw states `s [N, obs]` of robots with raw configurations
-    /// `c [N, cfg]`: `[N, z_s]`.
+    /// `c [N, cfg]`: `[N, z_s]` (aligned, with `align`).
     pub fn encode_states(&self, s: &[f32], c: &[f32]) -> Result<Vec<f32>> {
-        let n = self.check("states", s, self.dims.0, c)?;
-        let st = Tensor::from_vec(self.norm.0.apply(s), (n, self.dims.0), &self.device)?;
-        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
-        Ok(self
-            .encode_state(&st, &ct)?
-            .mean
-            .flatten_all()?
-            .to_vec1::<f32>()?)
+        Ok(self.state_posteriors(s, c)?.0)
     }
 
     /// Mean and standard deviation of the state encoding of raw states `s [N, obs]`:
-    /// (`[N, z_s]`, `[N, z_s]`).
+    /// (`[N, z_s]`, `[N, z_s]`), aligned with `align`.
     pub fn state_posteriors(&self, s: &[f32], c: &[f32]) -> Result<(Vec<f32>, Vec<f32>)> {
-        let n = self.check("states", s, self.dims.0, c)?;
-        let st = Tensor::from_vec(self.norm.0.apply(s), (n, self.dims.0), &self.device)?;
-        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
-        Self::moments(self.encode_state(&st, &ct)?)
+        let (m, sd, cs) = self.unaligned_posteriors(s, c, true)?;
+        self.aligned(m, sd, &cs, true)
     }
 
-    /// Mean and standard deviation of the action encoding of raw actions `a [N, act]`.
+    /// Mean and standard deviation of the action encoding of raw actions `a [N, act]`,
+    /// aligned with `align`.
     pub fn action_posteriors(&self, a: &[f32], c: &[f32]) -> Result<(Vec<f32>, Vec<f32>)> {
-        let n = self.check("actions", a, self.dims.1, c)?;
-        let at = Tensor::from_vec(self.norm.1.apply(a), (n, self.dims.1), &self.device)?;
-        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
-        Self::moments(self.encode_action(&at, &ct)?)
+        let (m, sd, cs) = self.unaligned_posteriors(a, c, false)?;
+        self.aligned(m, sd, &cs, false)
+    }
+
+    /// Mean action representations of raw actions `a [N, act]`: `[N, z_a]` (aligned, with
+    /// `align`).
+    pub fn encode_actions(&self, a: &[f32], c: &[f32]) -> Result<Vec<f32>> {
+        Ok(self.action_posteriors(a, c)?.0)
+    }
+
+    /// The encoders' posteriors (means, standard deviations) of raw states (`state`) or
+    /// actions `x` of robots `c`, before any alignment, and the standardised configurations.
+    fn unaligned_posteriors(
+        &self,
+        x: &[f32],
+        c: &[f32],
+        state: bool,
+    ) -> Result<(Vec<f32>, Vec<f32>, Vec<f32>)> {
+        let (what, dim, norm) = if state {
+            ("states", self.dims.0, &self.norm.0)
+        } else {
+            ("actions", self.dims.1, &self.norm.1)
+        };
+        let n = self.check(what, x, dim, c)?;
+        let xt = Tensor::from_vec(norm.apply(x), (n, dim), &self.device)?;
+        let cs = self.norm.2.apply(c);
+        let ct = Tensor::from_vec(cs.clone(), (n, self.dims.2), &self.device)?;
+        let g = if state {
+            self.encode_state(&xt, &ct)?
+        } else {
+            self.encode_action(&xt, &ct)?
+        };
+        let (m, sd) = Self::moments(g)?;
+        Ok((m, sd, cs))
+    }
+
+    /// Posteriors (means, standard deviations) of rows with standardised configurations `cs`,
+    /// aligned to their robots with `align` (as they are without).
+    pub(crate) fn aligned(
+        &self,
+        mut m: Vec<f32>,
+        mut sd: Vec<f32>,
+        cs: &[f32],
+        state: bool,
+    ) -> Result<(Vec<f32>, Vec<f32>)> {
+        let Some(al) = &self.align else {
+            return Ok((m, sd));
+        };
+        let (z, cd) = (
+            if state {
+                self.cfg.z_state
+            } else {
+                self.cfg.z_action
+            },
+            self.dims.2,
+        );
+        let n2 = &self.norm.2;
+        let raw = |i: usize| -> Vec<f32> {
+            (0..cd)
+                .map(|k| cs[i * cd + k] * n2.std[k] + n2.mean[k])
+                .collect()
+        };
+        al.apply(&mut m, &mut sd, cs, (z, cd), state, raw)?;
+        Ok((m, sd))
+    }
+
+    /// The moments of the codes of one robot's rows (raw states `s`, actions `a`, its raw
+    /// configuration `c` repeated per row), before any alignment: an entry of
+    /// [`super::align::RobotAlignment`].
+    pub fn robot_moments(
+        &self,
+        s: &[f32],
+        a: &[f32],
+        c: &[f32],
+    ) -> Result<super::align::RobotMoments> {
+        let (ms, ss, cs) = self.unaligned_posteriors(s, c, true)?;
+        let (ma, sa, _) = self.unaligned_posteriors(a, c, false)?;
+        let (state_shift, state_scale) = super::align::moments(&ms, &ss, self.cfg.z_state);
+        let (action_shift, action_scale) = super::align::moments(&ma, &sa, self.cfg.z_action);
+        let cd = self.dims.2;
+        if cs.len() < cd {
+            return Err(LearnError::config("robot rows", 0, "at least one row"));
+        }
+        if let Some(i) = c.chunks(cd).position(|r| r != &c[..cd]) {
+            return Err(LearnError::config(
+                "robot rows",
+                format!("row {i} of configuration {:?}", &c[i * cd..(i + 1) * cd]),
+                format!("rows of one robot ({:?})", &c[..cd]),
+            ));
+        }
+        Ok(super::align::RobotMoments {
+            c: cs[..cd].to_vec(),
+            rows: cs.len() / cd,
+            state_shift,
+            state_scale,
+            action_shift,
+            action_scale,
+        })
     }
 
     fn moments(g: Gaussian) -> Result<(Vec<f32>, Vec<f32>)> {
@@ -359,18 +462,6 @@ impl ReprModel {
             g.mean.flatten_all()?.to_vec1::<f32>()?,
             (g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?,
         ))
-    }
-
-    /// Mean action representations of raw actions `a [N, act]`: `[N, z_a]`.
-    pub fn encode_actions(&self, a: &[f32], c: &[f32]) -> Result<Vec<f32>> {
-        let n = self.check("actions", a, self.dims.1, c)?;
-        let at = Tensor::from_vec(self.norm.1.apply(a), (n, self.dims.1), &self.device)?;
-        let ct = Tensor::from_vec(self.norm.2.apply(c), (n, self.dims.2), &self.device)?;
-        Ok(self
-            .encode_action(&at, &ct)?
-            .mean
-            .flatten_all()?
-            .to_vec1::<f32>()?)
     }
 }
 

@@ -176,6 +176,12 @@ pub struct InvarianceReport {
     /// and the training rows' ratios that decide the kept dimensions.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pruned: Option<super::active::ActiveDims>,
+    /// With the per-robot alignment (`align_robots`; absent otherwise): how many robots it
+    /// knows. The c-probes and the state probes above then read the aligned codes;
+    /// reconstruction, latent dynamics and the ratios are of the codes before it (the alignment
+    /// is invertible given c).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aligned_robots: Option<usize>,
 }
 
 /// [`InvarianceReport::random_rows`].
@@ -223,10 +229,16 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
     // (almost) no information about c, but a probe on means alone would still find it.
     let flat = |t: &Tensor| -> Result<Vec<f32>> { Ok(t.flatten_all()?.to_vec1::<f32>()?) };
     let mut rng = rand_pcg::Pcg32::seed_from_u64(seed ^ 0x5eed);
-    let zs = flat(&gs.sample(&mut rng)?)?;
-    let za = flat(&ga.sample(&mut rng)?)?;
     let cv = flat(&c)?;
-    let (ms_v, ma_v) = (flat(&ms)?, flat(&ma)?);
+    // With the per-robot alignment the probes read the aligned codes (what leaves the module);
+    // aligning a sample is sampling the aligned posterior, with the same draws.
+    let aligned = |v: Vec<f32>, state: bool| -> Result<Vec<f32>> {
+        let ones = vec![1.0; v.len()];
+        Ok(m.aligned(v, ones, &cv, state)?.0)
+    };
+    let zs = aligned(flat(&gs.sample(&mut rng)?)?, true)?;
+    let za = aligned(flat(&ga.sample(&mut rng)?)?, false)?;
+    let (ms_v, ma_v) = (aligned(flat(&ms)?, true)?, aligned(flat(&ma)?, false)?);
     let (od, ad, cd) = h.dims;
     let random_rows = match random_holdout_rows(tr) {
         None => None,
@@ -267,6 +279,7 @@ pub fn report(tr: &ReprTrainer, seed: u64) -> Result<InvarianceReport> {
         snr_state,
         snr_action,
         pruned: m.active.clone(),
+        aligned_robots: m.align.as_ref().map(|a| a.robots.len()),
     })
 }
 

@@ -282,7 +282,13 @@ impl Settings {
             );
         }
         // Check the representation and discriminator lines now, not an hour into the run.
-        crate::train_repr::config(&repr).context("--set repr.")?;
+        let repr_cfg = crate::train_repr::config(&repr).context("--set repr.")?;
+        if repr_cfg.align_robots && !data.target_rollouts {
+            bail!(
+                "--set repr.align_robots=true aligns the codes to robots with random-policy rows, \
+                 and the targets have none without data.target_rollouts=true"
+            );
+        }
         crate::imitate::disc_config(&disc).context("--set disc.")?;
         crate::train_expert::ppo_config(irgail_learn::ppo::PpoConfig::default(), None, &ppo)
             .context("--set (PPO)")?;
@@ -412,6 +418,11 @@ mod tests {
         );
         let ours2 = Settings::new(Protocol::Ours, &["data.target_rollouts=false".into()]).unwrap();
         assert!(!ours2.data.target_rollouts, "the user's --set wins");
+        // The per-robot alignment needs the targets' random-policy rows.
+        let aligned = ["repr.align_robots=true".to_string()];
+        assert!(Settings::new(Protocol::Ours, &aligned).is_ok());
+        let e = Settings::new(Protocol::Paper, &aligned).unwrap_err();
+        assert!(e.to_string().contains("data.target_rollouts=true"), "{e}");
         assert_eq!(s.data.space_robot_count(), 16);
         assert_eq!(s.repr.last().unwrap(), "steps=100");
         assert!(s.repr.contains(&"mine_rows=all".to_string()));
