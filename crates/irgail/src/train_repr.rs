@@ -183,9 +183,13 @@ pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
         if meta["run"]["data"] != run["data"]
             || meta["run"]["seed"] != run["seed"]
             // Compared as settings, not as JSON: a checkpoint from before a setting existed
-            // lacks its field, which reads as that setting's default.
-            || serde_json::from_value::<ReprConfig>(meta["trainer"]["cfg"].clone()).ok()
-                != Some(cfg.clone())
+            // lacks its field, which reads as that setting's default. Only the training part:
+            // the checkpoint is written before the pruning and the alignment, so a finished
+            // run resumed with other post-training settings redoes those alone.
+            || serde_json::from_value::<ReprConfig>(meta["trainer"]["cfg"].clone())
+                .ok()
+                .map(|c| c.training_part())
+                != Some(cfg.training_part())
         {
             bail!(
                 "{} holds a different run; use another --out or the same options",

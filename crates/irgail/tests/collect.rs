@@ -233,6 +233,26 @@ fn collect_writes_demonstrations_and_representation_data() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // A setting that acts after the last step (the per-robot alignment) resumes the finished
+    // run instead of refusing it: the same networks (reconstruction to every digit, no step
+    // trained again), the codes aligned to the 7 random-policy robots and the 2 experts' robots
+    // (from the TPIL negatives).
+    let before: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rep.join("invariance.json")).unwrap())
+            .unwrap();
+    let aligned = [&args[..], &["--set", "align_robots=true"]].concat();
+    let o = irgail(&aligned);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let after: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rep.join("invariance.json")).unwrap())
+            .unwrap();
+    assert_eq!(after["aligned_robots"], 9, "{after}");
+    assert!(before.get("aligned_robots").is_none());
+    for k in ["rec_state", "rec_action", "dynamics", "r2_c_from_state"] {
+        assert_eq!(after[k], before[k], "{k}");
+    }
+    let logged = std::fs::read_to_string(rep.join("losses.csv")).unwrap();
+    assert_eq!(logged.lines().count(), 161, "no step trained again");
     // c was scaled to the family's space: lower bounds to 0, ranges to 1.
     let repr_meta: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(rep.join("repr.json")).unwrap()).unwrap();

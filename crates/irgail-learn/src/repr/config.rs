@@ -264,6 +264,18 @@ impl ReprConfig {
         (self.hsic > 0.0 && self.hsic_codes.covers(state)).then_some((self.hsic, self.hsic_kernel))
     }
 
+    /// These settings without those that act only after the last training step (the pruning,
+    /// its refit, the per-robot alignment), set to their defaults: two configurations with the
+    /// same training part train the same networks, so a finished run's checkpoint serves both.
+    pub fn training_part(&self) -> ReprConfig {
+        ReprConfig {
+            prune_snr: 0.0,
+            prune_refit_steps: 0,
+            align_robots: false,
+            ..self.clone()
+        }
+    }
+
     /// Checks every value.
     pub fn validate(&self) -> Result<()> {
         let at_least_one = [
