@@ -121,7 +121,11 @@ fn alignment(
                 &pick(&t.a, t.act_dim),
                 &pick(&t.c, t.cfg_dim),
             )?;
-            al.insert(m);
+            al.insert(if tr.model.cfg.align_scale {
+                m
+            } else {
+                m.shift_only()
+            });
         }
     }
     if al.robots.is_empty() {

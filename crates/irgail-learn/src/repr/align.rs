@@ -62,6 +62,15 @@ pub fn moments(mean: &[f32], sd: &[f32], dim: usize) -> (Vec<f32>, Vec<f32>) {
         .unzip()
 }
 
+impl RobotMoments {
+    /// The same shifts with scales of 1 (`align_scale = false`).
+    pub fn shift_only(mut self) -> Self {
+        self.state_scale.iter_mut().for_each(|s| *s = 1.0);
+        self.action_scale.iter_mut().for_each(|s| *s = 1.0);
+        self
+    }
+}
+
 impl RobotAlignment {
     /// The entry of the robot with standardised configuration `c`.
     pub fn find(&self, c: &[f32]) -> Option<&RobotMoments> {
@@ -212,6 +221,12 @@ mod tests {
         assert!(e.contains("[7.5]") && e.contains("2 robots"), "{e}");
         assert!(al.check((1, 1), 1).is_ok());
         assert!(al.check((2, 1), 1).is_err());
+        // Shift only: the same shifts, scales 1.
+        let s = robot(0.0, 1.0, 2.0).shift_only();
+        assert_eq!(
+            (s.state_shift, s.state_scale, s.action_shift, s.action_scale),
+            (vec![1.0], vec![1.0], vec![-1.0], vec![1.0])
+        );
     }
 
     /// The model's alignment fitted on three robots' rows (an untrained model, whose means move

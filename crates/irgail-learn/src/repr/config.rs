@@ -113,6 +113,14 @@ pub struct ReprConfig {
     /// in a checkpoint without it).
     #[serde(default)]
     pub align_robots: bool,
+    /// With `align_robots`, also divide by each robot's spread (true, the default and what a
+    /// checkpoint without it means); false: shift only (the stored scales are 1).
+    #[serde(default = "yes")]
+    pub align_scale: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// The kernel on the codes of the HSIC penalty (`repr::hsic`).
@@ -251,6 +259,7 @@ impl Default for ReprConfig {
             prune_snr: 0.0,
             prune_refit_steps: 0,
             align_robots: false,
+            align_scale: true,
         }
     }
 }
@@ -272,6 +281,7 @@ impl ReprConfig {
             prune_snr: 0.0,
             prune_refit_steps: 0,
             align_robots: false,
+            align_scale: true,
             ..self.clone()
         }
     }
