@@ -131,7 +131,11 @@ fn alignment(
     if al.robots.is_empty() {
         bail!("repr.align_robots: the data has no random-policy rows to align the codes with");
     }
-    Ok(al)
+    Ok(if tr.model.cfg.align_keep_pooled {
+        al.keep_pooled()
+    } else {
+        al
+    })
 }
 
 /// `irgail train-repr`: trains and prints the invariance report.

@@ -89,6 +89,35 @@ impl RobotAlignment {
         true
     }
 
+    /// The alignment onto the robots' average moments instead of mean 0 and spread 1: each
+    /// entry's map (μ − shift)/scale followed by the same map for every robot, x·s̄ + m̄, with m̄
+    /// and s̄ the means over the entries of the shifts and scales, so that a robot whose
+    /// moments are the average ones keeps its codes as they are. Stored as one affine map per
+    /// robot again: scale' = scale/s̄, shift' = shift − m̄·scale'. A probe that standardises its
+    /// features reads the same from either (the second map is the same for every robot).
+    pub fn keep_pooled(mut self) -> Self {
+        let n = self.robots.len().max(1) as f32;
+        let mean_of = |f: &dyn Fn(&RobotMoments) -> &Vec<f32>| -> Vec<f32> {
+            let d = self.robots.first().map_or(0, |r| f(r).len());
+            (0..d)
+                .map(|k| self.robots.iter().map(|r| f(r)[k]).sum::<f32>() / n)
+                .collect()
+        };
+        let (ms, ss) = (mean_of(&|r| &r.state_shift), mean_of(&|r| &r.state_scale));
+        let (ma, sa) = (mean_of(&|r| &r.action_shift), mean_of(&|r| &r.action_scale));
+        let remap = |shift: &mut [f32], scale: &mut [f32], m: &[f32], s: &[f32]| {
+            for k in 0..shift.len() {
+                scale[k] /= s[k];
+                shift[k] -= m[k] * scale[k];
+            }
+        };
+        for r in &mut self.robots {
+            remap(&mut r.state_shift, &mut r.state_scale, &ms, &ss);
+            remap(&mut r.action_shift, &mut r.action_scale, &ma, &sa);
+        }
+        self
+    }
+
     /// Aligns rows of posteriors in place: `mean` and `sd` rows of `z` numbers of the state
     /// (`state`) or action code, `c` the rows' standardised configurations (`cd` each) and
     /// `raw_c` a function giving a row's raw configuration for the error message.
@@ -221,6 +250,22 @@ mod tests {
         assert!(e.contains("[7.5]") && e.contains("2 robots"), "{e}");
         assert!(al.check((1, 1), 1).is_ok());
         assert!(al.check((2, 1), 1).is_err());
+        // Onto the average moments: robots (shift 1, scale 2) and (−1, 1) average (0, 1.5);
+        // robot 0's mean 3 → (3 − 1)/2·1.5 + 0 = 1.5, robot 1's → (3 + 1)/1·1.5 = 6; sd 1 →
+        // 0.75 and 1.5.
+        let pooled = al.clone().keep_pooled();
+        let (mut m, mut s) = (vec![3.0, 3.0], vec![1.0, 1.0]);
+        pooled
+            .apply(&mut m, &mut s, &[0.0, 1.0], (1, 1), true, |_| vec![])
+            .unwrap();
+        assert!(
+            (m[0] - 1.5).abs() < 1e-6 && (m[1] - 6.0).abs() < 1e-6,
+            "{m:?}"
+        );
+        assert!(
+            (s[0] - 0.75).abs() < 1e-6 && (s[1] - 1.5).abs() < 1e-6,
+            "{s:?}"
+        );
         // Shift only: the same shifts, scales 1.
         let s = robot(0.0, 1.0, 2.0).shift_only();
         assert_eq!(

@@ -117,6 +117,13 @@ pub struct ReprConfig {
     /// checkpoint without it means); false: shift only (the stored scales are 1).
     #[serde(default = "yes")]
     pub align_scale: bool,
+    /// With `align_robots`, map every robot's codes onto the robots' average location and
+    /// spread instead of onto mean 0 and spread 1 (`RobotAlignment::keep_pooled`): the
+    /// alignment then removes the differences between robots and leaves the codes' overall
+    /// scale, which the discriminator reads, as trained. False (the default, and what a
+    /// checkpoint without it means): mean 0, spread 1.
+    #[serde(default)]
+    pub align_keep_pooled: bool,
 }
 
 fn yes() -> bool {
@@ -260,6 +267,7 @@ impl Default for ReprConfig {
             prune_refit_steps: 0,
             align_robots: false,
             align_scale: true,
+            align_keep_pooled: false,
         }
     }
 }
@@ -282,6 +290,7 @@ impl ReprConfig {
             prune_refit_steps: 0,
             align_robots: false,
             align_scale: true,
+            align_keep_pooled: false,
             ..self.clone()
         }
     }
