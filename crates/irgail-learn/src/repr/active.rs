@@ -75,30 +75,31 @@ impl ActiveDims {
     }
 }
 
+/// Per dimension of posteriors given as rows of `dim` means and standard deviations: the mean
+/// of the means, their population variance Var(μ_d) and the mean variance E[σ_d²].
+pub(crate) fn posterior_columns(mean: &[f32], sd: &[f32], dim: usize) -> Vec<(f64, f64, f64)> {
+    let n = (mean.len() / dim.max(1)).max(1) as f64;
+    (0..dim)
+        .map(|d| {
+            let col = |v: &[f32]| -> Vec<f64> {
+                v.iter().skip(d).step_by(dim).map(|&x| x as f64).collect()
+            };
+            let (m, s) = (col(mean), col(sd));
+            let mu = m.iter().sum::<f64>() / n;
+            let var = m.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / n;
+            let noise = s.iter().map(|v| v * v).sum::<f64>() / n;
+            (mu, var, noise)
+        })
+        .collect()
+}
+
 /// Var(μ_d) / E[σ_d²] of each dimension of posteriors given as rows of `dim` means and standard
 /// deviations (population variance over the rows; a dimension with E[σ²] = 0 and moving means
 /// gets +∞).
 pub fn snr(mean: &[f32], sd: &[f32], dim: usize) -> Vec<f64> {
-    let n = (mean.len() / dim.max(1)).max(1) as f64;
-    (0..dim)
-        .map(|d| {
-            let m: Vec<f64> = mean
-                .iter()
-                .skip(d)
-                .step_by(dim)
-                .map(|&v| v as f64)
-                .collect();
-            let mu = m.iter().sum::<f64>() / n;
-            let var = m.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / n;
-            let noise = sd
-                .iter()
-                .skip(d)
-                .step_by(dim)
-                .map(|&s| (s as f64).powi(2))
-                .sum::<f64>()
-                / n;
-            var / noise
-        })
+    posterior_columns(mean, sd, dim)
+        .into_iter()
+        .map(|(_, var, noise)| var / noise)
         .collect()
 }
 

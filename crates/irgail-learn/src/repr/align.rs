@@ -47,18 +47,9 @@ pub struct RobotAlignment {
 /// each dimension's means, and the standard deviation of its samples √(Var(μ) + E[σ²])
 /// (population variance; floored at 1e-6).
 pub fn moments(mean: &[f32], sd: &[f32], dim: usize) -> (Vec<f32>, Vec<f32>) {
-    let n = (mean.len() / dim.max(1)).max(1) as f64;
-    (0..dim)
-        .map(|d| {
-            let col = |v: &[f32]| -> Vec<f64> {
-                v.iter().skip(d).step_by(dim).map(|&x| x as f64).collect()
-            };
-            let (m, s) = (col(mean), col(sd));
-            let mu = m.iter().sum::<f64>() / n;
-            let var = m.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / n;
-            let noise = s.iter().map(|v| v * v).sum::<f64>() / n;
-            (mu as f32, ((var + noise).sqrt() as f32).max(1e-6))
-        })
+    super::active::posterior_columns(mean, sd, dim)
+        .into_iter()
+        .map(|(mu, var, noise)| (mu as f32, ((var + noise).sqrt() as f32).max(1e-6)))
         .unzip()
 }
 
@@ -324,18 +315,8 @@ mod tests {
                         .action_posteriors(&pick(&t.a, 1, &rows), &c)
                         .unwrap()
                 };
-                let n = rows.len() as f64;
-                for d in 0..z {
-                    let col: Vec<f64> = m.iter().skip(d).step_by(z).map(|&x| x as f64).collect();
-                    let mean = col.iter().sum::<f64>() / n;
-                    let var = col.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-                    let noise: f64 = sd
-                        .iter()
-                        .skip(d)
-                        .step_by(z)
-                        .map(|&s| (s as f64).powi(2))
-                        .sum::<f64>()
-                        / n;
+                let cols = crate::repr::active::posterior_columns(&m, &sd, z);
+                for (d, &(mean, var, noise)) in cols.iter().enumerate() {
                     assert!(
                         mean.abs() < 1e-4,
                         "robot {r} state {state} dim {d}: mean {mean}"
