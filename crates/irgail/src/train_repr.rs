@@ -104,38 +104,7 @@ fn alignment(
     if let Some(n) = &negatives {
         sources.push((n, (0..n.robot.len()).collect()));
     }
-    let mut al = RobotAlignment { robots: Vec::new() };
-    for (t, rows) in sources {
-        let mut by: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
-        for i in rows {
-            by.entry(t.robot[i]).or_default().push(i);
-        }
-        for rows in by.values() {
-            let pick = |v: &[f32], w: usize| {
-                rows.iter()
-                    .flat_map(|&i| v[i * w..(i + 1) * w].to_vec())
-                    .collect::<Vec<f32>>()
-            };
-            let m = tr.model.robot_moments(
-                &pick(&t.s, t.obs_dim),
-                &pick(&t.a, t.act_dim),
-                &pick(&t.c, t.cfg_dim),
-            )?;
-            al.insert(if tr.model.cfg.align_scale {
-                m
-            } else {
-                m.shift_only()
-            });
-        }
-    }
-    if al.robots.is_empty() {
-        bail!("repr.align_robots: the data has no random-policy rows to align the codes with");
-    }
-    Ok(if tr.model.cfg.align_keep_pooled {
-        al.keep_pooled()
-    } else {
-        al
-    })
+    Ok(RobotAlignment::fit(&tr.model, &sources)?)
 }
 
 /// `irgail train-repr`: trains and prints the invariance report.

@@ -105,8 +105,7 @@ pub fn snr(mean: &[f32], sd: &[f32], dim: usize) -> Vec<f64> {
 
 /// [`snr`] of a batch of posteriors with `z` dimensions.
 pub(crate) fn posterior_snr(g: &super::model::Gaussian, z: usize) -> Result<Vec<f64>> {
-    let mean = g.mean.flatten_all()?.to_vec1::<f32>()?;
-    let sd = (&g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?;
+    let (mean, sd) = g.to_vecs()?;
     Ok(snr(&mean, &sd, z))
 }
 

@@ -12,7 +12,10 @@
 //! invertible given c, so it loses nothing the decoders use: reconstruction and latent dynamics
 //! are measured before it. A robot without random-policy rows has no alignment, and encoding
 //! its rows is an error naming its configuration.
+use super::data::gather;
+use super::model::ReprModel;
 use crate::{LearnError, Result};
+use irgail_core::dataset::Transitions;
 use serde::{Deserialize, Serialize};
 
 /// Two configurations (standardised, as the networks read them) closer than this in every
@@ -63,6 +66,45 @@ impl RobotMoments {
 }
 
 impl RobotAlignment {
+    /// The alignment of `model`'s codes (as the encoders give them) to every robot of
+    /// `sources`: each source a dataset and the rows of it to measure on (random-policy rows),
+    /// grouped by the dataset's robot id; a configuration measured twice keeps its first
+    /// measurement. Shift only with `cfg.align_scale = false`, onto the robots' average
+    /// moments with `cfg.align_keep_pooled` ([`RobotAlignment::keep_pooled`]).
+    pub fn fit(model: &ReprModel, sources: &[(&Transitions, Vec<usize>)]) -> Result<Self> {
+        let mut al = RobotAlignment { robots: Vec::new() };
+        for (t, rows) in sources {
+            let mut by: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
+            for &i in rows {
+                by.entry(t.robot[i]).or_default().push(i);
+            }
+            for rows in by.values() {
+                let m = model.robot_moments(
+                    &gather(&t.s, t.obs_dim, rows),
+                    &gather(&t.a, t.act_dim, rows),
+                    &gather(&t.c, t.cfg_dim, rows),
+                )?;
+                al.insert(if model.cfg.align_scale {
+                    m
+                } else {
+                    m.shift_only()
+                });
+            }
+        }
+        if al.robots.is_empty() {
+            return Err(LearnError::config(
+                "align_robots",
+                true,
+                "random-policy rows to align the codes with (the data has none)",
+            ));
+        }
+        Ok(if model.cfg.align_keep_pooled {
+            al.keep_pooled()
+        } else {
+            al
+        })
+    }
+
     /// The entry of the robot with standardised configuration `c`.
     pub fn find(&self, c: &[f32]) -> Option<&RobotMoments> {
         self.robots.iter().find(|r| {
@@ -277,25 +319,14 @@ mod tests {
         let mut tr = ReprTrainer::new(ReprConfig::default(), &t, 1, &Device::Cpu).unwrap();
         let rows_of =
             |r: u32| -> Vec<usize> { (0..t.robot.len()).filter(|&i| t.robot[i] == r).collect() };
-        let pick = |v: &[f32], w: usize, rows: &[usize]| -> Vec<f32> {
-            rows.iter()
-                .flat_map(|&i| v[i * w..(i + 1) * w].to_vec())
-                .collect()
-        };
-        let mut al = RobotAlignment { robots: vec![] };
-        for r in 0..3 {
-            let rows = rows_of(r);
-            let m = tr
-                .model
-                .robot_moments(
-                    &pick(&t.s, 2, &rows),
-                    &pick(&t.a, 1, &rows),
-                    &pick(&t.c, 1, &rows),
-                )
-                .unwrap();
-            assert_eq!(m.rows, rows.len());
-            assert!(al.insert(m));
-        }
+        // Robot 2's rows listed twice: a configuration measured twice keeps one entry.
+        let all: Vec<usize> = (0..t.robot.len()).collect();
+        let al = RobotAlignment::fit(&tr.model, &[(&t, all), (&t, rows_of(2))]).unwrap();
+        assert_eq!(al.robots.len(), 3);
+        assert_eq!(
+            al.robots.iter().map(|r| r.rows).collect::<Vec<_>>(),
+            (0..3).map(|r| rows_of(r).len()).collect::<Vec<_>>()
+        );
         let before = tr.model.state_posteriors(&t.s[..2], &t.c[..1]).unwrap();
         tr.model.align = Some(al);
         assert_ne!(
@@ -304,15 +335,15 @@ mod tests {
         );
         for r in 0..3 {
             let rows = rows_of(r);
-            let c = pick(&t.c, 1, &rows);
+            let c = gather(&t.c, 1, &rows);
             for (state, z) in [(true, 12), (false, 8)] {
                 let (m, sd) = if state {
                     tr.model
-                        .state_posteriors(&pick(&t.s, 2, &rows), &c)
+                        .state_posteriors(&gather(&t.s, 2, &rows), &c)
                         .unwrap()
                 } else {
                     tr.model
-                        .action_posteriors(&pick(&t.a, 1, &rows), &c)
+                        .action_posteriors(&gather(&t.a, 1, &rows), &c)
                         .unwrap()
                 };
                 let cols = crate::repr::active::posterior_columns(&m, &sd, z);

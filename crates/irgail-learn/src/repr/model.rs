@@ -114,6 +114,17 @@ impl Gaussian {
         Ok((&self.mean + ((&self.logvar * 0.5)?.exp()? * eps)?)?)
     }
 
+    /// The means and standard deviations, row-major.
+    pub(crate) fn to_vecs(&self) -> Result<(Vec<f32>, Vec<f32>)> {
+        Ok((
+            self.mean.flatten_all()?.to_vec1::<f32>()?,
+            (&self.logvar * 0.5)?
+                .exp()?
+                .flatten_all()?
+                .to_vec1::<f32>()?,
+        ))
+    }
+
     /// KL(N(mean, exp(logvar)) ‖ N(0, I)) per row, `[B]`: ½Σ(μ² + σ² − 1 − log σ²).
     pub fn kl_to_standard_normal(&self) -> Result<Tensor> {
         let t = ((self.mean.sqr()? + self.logvar.exp()?)? - 1.0)?.sub(&self.logvar)?;
@@ -389,7 +400,7 @@ impl ReprModel {
         } else {
             self.encode_action(&xt, &ct)?
         };
-        let (m, sd) = Self::moments(g)?;
+        let (m, sd) = g.to_vecs()?;
         Ok((m, sd, cs))
     }
 
@@ -405,14 +416,12 @@ impl ReprModel {
         let Some(al) = &self.align else {
             return Ok((m, sd));
         };
-        let (z, cd) = (
-            if state {
-                self.cfg.z_state
-            } else {
-                self.cfg.z_action
-            },
-            self.dims.2,
-        );
+        let z = if state {
+            self.cfg.z_state
+        } else {
+            self.cfg.z_action
+        };
+        let cd = self.dims.2;
         let n2 = &self.norm.2;
         let raw = |i: usize| -> Vec<f32> {
             (0..cd)
@@ -432,12 +441,8 @@ impl ReprModel {
         a: &[f32],
         c: &[f32],
     ) -> Result<super::align::RobotMoments> {
-        let (ms, ss, cs) = self.unaligned_posteriors(s, c, true)?;
-        let (ma, sa, _) = self.unaligned_posteriors(a, c, false)?;
-        let (state_shift, state_scale) = super::align::moments(&ms, &ss, self.cfg.z_state);
-        let (action_shift, action_scale) = super::align::moments(&ma, &sa, self.cfg.z_action);
         let cd = self.dims.2;
-        if cs.len() < cd {
+        if c.len() < cd {
             return Err(LearnError::config("robot rows", 0, "at least one row"));
         }
         if let Some(i) = c.chunks(cd).position(|r| r != &c[..cd]) {
@@ -447,6 +452,10 @@ impl ReprModel {
                 format!("rows of one robot ({:?})", &c[..cd]),
             ));
         }
+        let (ms, ss, cs) = self.unaligned_posteriors(s, c, true)?;
+        let (ma, sa, _) = self.unaligned_posteriors(a, c, false)?;
+        let (state_shift, state_scale) = super::align::moments(&ms, &ss, self.cfg.z_state);
+        let (action_shift, action_scale) = super::align::moments(&ma, &sa, self.cfg.z_action);
         Ok(super::align::RobotMoments {
             c: cs[..cd].to_vec(),
             rows: cs.len() / cd,
@@ -455,13 +464,6 @@ impl ReprModel {
             action_shift,
             action_scale,
         })
-    }
-
-    fn moments(g: Gaussian) -> Result<(Vec<f32>, Vec<f32>)> {
-        Ok((
-            g.mean.flatten_all()?.to_vec1::<f32>()?,
-            (g.logvar * 0.5)?.exp()?.flatten_all()?.to_vec1::<f32>()?,
-        ))
     }
 }
 

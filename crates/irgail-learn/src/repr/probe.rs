@@ -57,12 +57,7 @@ pub fn probe_r2_per_dim(
     let mut idx: Vec<usize> = (0..n).collect();
     idx.shuffle(&mut rng);
     let (fit, test) = idx.split_at(n / 2);
-    let rows = |v: &[f32], w: usize, r: &[usize]| -> Vec<f32> {
-        r.iter()
-            .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
-            .collect()
-    };
-    let norm = Standardizer::fit(&rows(features, fdim, fit), fdim);
+    let norm = Standardizer::fit(&gather(features, fdim, fit), fdim);
     let dev = Device::Cpu;
     let vars = VarMap::new();
     let net = Mlp::new_default_init(
@@ -83,8 +78,8 @@ pub fn probe_r2_per_dim(
         1e-3,
         1e-8,
     )?;
-    let xs = norm.apply(&rows(features, fdim, fit));
-    let ys = rows(targets, tdim, fit);
+    let xs = norm.apply(&gather(features, fdim, fit));
+    let ys = gather(targets, tdim, fit);
     let mb = 256.min(fit.len()).max(1);
     let mut order: Vec<usize> = (0..fit.len()).collect();
     let mut k = order.len();
@@ -95,18 +90,18 @@ pub fn probe_r2_per_dim(
         }
         let b = &order[k..k + mb];
         k += mb;
-        let x = Tensor::from_vec(rows(&xs, fdim, b), (mb, fdim), &dev)?;
-        let y = Tensor::from_vec(rows(&ys, tdim, b), (mb, tdim), &dev)?;
+        let x = Tensor::from_vec(gather(&xs, fdim, b), (mb, fdim), &dev)?;
+        let y = Tensor::from_vec(gather(&ys, tdim, b), (mb, tdim), &dev)?;
         let loss = net.forward(&x)?.sub(&y)?.sqr()?.mean_all()?;
         opt.step(&loss.backward()?, None)?;
     }
     let xt = Tensor::from_vec(
-        norm.apply(&rows(features, fdim, test)),
+        norm.apply(&gather(features, fdim, test)),
         (test.len(), fdim),
         &dev,
     )?;
     let pred = net.forward(&xt)?.flatten_all()?.to_vec1::<f32>()?;
-    let yt = rows(targets, tdim, test);
+    let yt = gather(targets, tdim, test);
     let mut r2s = Vec::with_capacity(tdim);
     for d in 0..tdim {
         let col: Vec<f64> = yt.iter().skip(d).step_by(tdim).map(|&v| v as f64).collect();
