@@ -270,7 +270,7 @@ fn setup(args: &ExperimentArgs) -> Result<Setup> {
     if args.seeds == 0 {
         bail!("--seeds 0: at least one seed is needed");
     }
-    let settings = Settings::new(args.protocol, &args.sets)?;
+    let settings = Settings::new(args.protocol, args.robot, &args.sets)?;
     if !settings.plan.is_empty() {
         plan = crate::overrides::apply(&plan, &settings.plan, "--set plan.", "plan")?;
         let numbers = serde_json::to_value(&plan)?;

@@ -30,9 +30,11 @@ pub enum Protocol {
     /// per iteration where the discriminator reads the codes (IR-GAIL and its ablations; GAIL
     /// and TPIL keep the authors' 10: docs/results.md, "The discriminator's strength decides
     /// the failed seeds"; 10 for every method before 2026-12-17), and 8 reward samples for
-    /// those (since 2026-12-20). Not the pruning of the codes' dead dimensions
+    /// those (since 2026-12-20). On IDPend and Hopper also the codes shifted per robot and
+    /// pruned at a signal-to-noise ratio of 0.1 (`ours_aligned`; since 2026-12-21): it meets
+    /// the invariance goal there. Elsewhere not the pruning of the codes' dead dimensions
     /// (`repr.prune_snr`): it makes the means invariant, but IR-GAIL imitated a little worse
-    /// with it in all six cells measured (docs/results.md, "Pruning the codes' dead
+    /// with it in all six cells measured at 0.01 (docs/results.md, "Pruning the codes' dead
     /// dimensions"; the default at a3d58d0 only).
     Ours,
 }
@@ -47,8 +49,8 @@ impl std::fmt::Display for Protocol {
 }
 
 impl Protocol {
-    /// The protocol's settings as `--set` lines (applied before the user's).
-    pub fn sets(self) -> Vec<String> {
+    /// The protocol's settings for `family` as `--set` lines (applied before the user's).
+    pub fn sets(self, family: Family) -> Vec<String> {
         let paper = [
             "data.random_region=ball",
             "data.target_rollouts=false",
@@ -69,8 +71,32 @@ impl Protocol {
         ];
         match self {
             Protocol::Paper => paper.map(String::from).to_vec(),
-            Protocol::Ours => ours.map(String::from).to_vec(),
+            Protocol::Ours => ours
+                .iter()
+                .chain(ours_aligned(family))
+                .map(|l| l.to_string())
+                .collect(),
         }
+    }
+}
+
+/// The per-robot alignment of the codes in `ours`, for the families where it was measured to
+/// meet issue 12's invariance goal (R²(c | μ_s), R²(c | μ_a) ≤ 0.2 on every representation,
+/// reconstruction no worse) with IR-GAIL above GAIL and TPIL in every cell: each robot's codes
+/// shifted by their mean on its random-policy rows, dimensions with a posterior
+/// signal-to-noise ratio under 0.1 pruned, the decoders and F refitted for 2000 steps
+/// (docs/results.md, "All six IDPend and Hopper representations under 0.2"). Not on Swimmer
+/// (K), where the shift leaves R²(c | μ_s) at 0.36–0.50 and slows the interpolation gaits
+/// (337 → 298 over six seeds), nor on families never measured with it.
+fn ours_aligned(family: Family) -> &'static [&'static str] {
+    match family {
+        Family::InvertedDoublePendulum | Family::Hopper => &[
+            "repr.align_robots=true",
+            "repr.align_scale=false",
+            "repr.prune_snr=0.1",
+            "repr.prune_refit_steps=2000",
+        ],
+        _ => &[],
     }
 }
 
@@ -220,10 +246,10 @@ pub struct Settings {
 
 impl Settings {
     /// The protocol's settings, then `sets` (each `[data.|repr.|disc.|ppo.]FIELD=VALUE`).
-    pub fn new(protocol: Protocol, sets: &[String]) -> Result<Self> {
+    pub fn new(protocol: Protocol, family: Family, sets: &[String]) -> Result<Self> {
         let (mut data, mut repr, mut disc, mut ppo) = (vec![], vec![], vec![], vec![]);
         let (mut imitate, mut expert, mut plan) = (vec![], vec![], vec![]);
-        for s in protocol.sets().iter().chain(sets) {
+        for s in protocol.sets(family).iter().chain(sets) {
             let (key, value) = s.split_once('=').with_context(|| {
                 format!("--set {s}: expected [data.|repr.|disc.|ppo.]field=value")
             })?;
@@ -365,6 +391,7 @@ mod tests {
     fn sets_go_to_what_they_configure_after_the_protocol() {
         let s = Settings::new(
             Protocol::Paper,
+            Family::InvertedPendulum,
             &[
                 "data.random_region=ball_and_space".into(),
                 "repr.steps=100".into(),
@@ -378,7 +405,7 @@ mod tests {
         .unwrap();
         assert_eq!(s.imitate.latent, LatentInput::Mean);
         assert_eq!(s.imitate.encode, EncodedParts::State);
-        let both = Settings::new(Protocol::Ours, &[]).unwrap();
+        let both = Settings::new(Protocol::Ours, Family::InvertedPendulum, &[]).unwrap();
         assert_eq!(both.imitate.encode, EncodedParts::Both);
         let old: ImitateSettings = serde_json::from_str(r#"{"latent": "sample"}"#).unwrap();
         assert_eq!(
@@ -395,13 +422,23 @@ mod tests {
             "an experiment.json from before the settings"
         );
         assert!(s.plan.is_empty(), "the budget's numbers unless asked for");
-        let n = Settings::new(Protocol::Ours, &["plan.imitation_steps=450000".into()]).unwrap();
+        let n = Settings::new(
+            Protocol::Ours,
+            Family::InvertedPendulum,
+            &["plan.imitation_steps=450000".into()],
+        )
+        .unwrap();
         assert_eq!(n.plan, vec!["imitation_steps=450000"]);
         assert_eq!(s.data.random_region, RandomRegion::BallAndSpace);
         assert!(!s.data.target_rollouts, "off unless asked for");
-        let t = Settings::new(Protocol::Ours, &["data.target_rollouts=true".into()]).unwrap();
+        let t = Settings::new(
+            Protocol::Ours,
+            Family::InvertedPendulum,
+            &["data.target_rollouts=true".into()],
+        )
+        .unwrap();
         assert!(t.data.target_rollouts);
-        let ours = Settings::new(Protocol::Ours, &[]).unwrap();
+        let ours = Settings::new(Protocol::Ours, Family::InvertedPendulum, &[]).unwrap();
         assert!(
             ours.data.target_rollouts,
             "ours collects the targets' rollouts"
@@ -416,12 +453,17 @@ mod tests {
                 .any(|l| l.starts_with("prune_snr")),
             "no pruning unless asked for"
         );
-        let ours2 = Settings::new(Protocol::Ours, &["data.target_rollouts=false".into()]).unwrap();
+        let ours2 = Settings::new(
+            Protocol::Ours,
+            Family::InvertedPendulum,
+            &["data.target_rollouts=false".into()],
+        )
+        .unwrap();
         assert!(!ours2.data.target_rollouts, "the user's --set wins");
         // The per-robot alignment needs the targets' random-policy rows.
         let aligned = ["repr.align_robots=true".to_string()];
-        assert!(Settings::new(Protocol::Ours, &aligned).is_ok());
-        let e = Settings::new(Protocol::Paper, &aligned).unwrap_err();
+        assert!(Settings::new(Protocol::Ours, Family::InvertedPendulum, &aligned).is_ok());
+        let e = Settings::new(Protocol::Paper, Family::InvertedPendulum, &aligned).unwrap_err();
         assert!(e.to_string().contains("data.target_rollouts=true"), "{e}");
         assert_eq!(s.data.space_robot_count(), 16);
         assert_eq!(s.repr.last().unwrap(), "steps=100");
@@ -429,13 +471,16 @@ mod tests {
         assert_eq!(s.disc, vec!["reward=gail", "reward=logit"]);
         // The codes' discriminator: 40 steps in `ours`, the disc. setting in `paper`.
         assert_eq!(s.imitate.latent_disc_updates, 0);
-        let ours40 = Settings::new(Protocol::Ours, &[]).unwrap();
+        let ours40 = Settings::new(Protocol::Ours, Family::InvertedPendulum, &[]).unwrap();
         assert_eq!(ours40.imitate.latent_disc_updates, 40);
-        assert!(
-            Settings::new(Protocol::Ours, &["imitate.latent_disc_updates=1001".into()]).is_err()
-        );
+        assert!(Settings::new(
+            Protocol::Ours,
+            Family::InvertedPendulum,
+            &["imitate.latent_disc_updates=1001".into()]
+        )
+        .is_err());
         assert_eq!(s.ppo, vec!["env_threads=1", "num_envs=2"]);
-        let paper = Settings::new(Protocol::Paper, &[]).unwrap();
+        let paper = Settings::new(Protocol::Paper, Family::InvertedPendulum, &[]).unwrap();
         assert_eq!(paper.data.space_robot_count(), 0);
         assert!(
             !paper.data.target_rollouts,
@@ -449,35 +494,106 @@ mod tests {
             "junk",
         ] {
             assert!(
-                Settings::new(Protocol::Ours, &[bad.into()]).is_err(),
+                Settings::new(Protocol::Ours, Family::InvertedPendulum, &[bad.into()]).is_err(),
                 "{bad}"
             );
         }
-        let err = Settings::new(Protocol::Ours, &["x.y=1".into()]).unwrap_err();
+        let err =
+            Settings::new(Protocol::Ours, Family::InvertedPendulum, &["x.y=1".into()]).unwrap_err();
         assert!(err.to_string().contains("unknown prefix 'x'"), "{err}");
     }
 
     #[test]
+    fn ours_aligns_the_codes_on_idpend_and_hopper_only() {
+        let repr = |protocol, family| Settings::new(protocol, family, &[]).unwrap().repr;
+        let aligned = [
+            "align_robots=true",
+            "align_scale=false",
+            "prune_snr=0.1",
+            "prune_refit_steps=2000",
+        ];
+        for family in [Family::InvertedDoublePendulum, Family::Hopper] {
+            let lines = repr(Protocol::Ours, family);
+            assert!(
+                aligned.iter().all(|l| lines.contains(&l.to_string())),
+                "{family:?}: {lines:?}"
+            );
+            let cfg = crate::train_repr::config(&lines).unwrap();
+            assert!(cfg.align_robots && !cfg.align_scale, "{family:?}");
+            assert_eq!(
+                (cfg.prune_snr, cfg.prune_refit_steps),
+                (0.1, 2000),
+                "{family:?}"
+            );
+        }
+        for family in [
+            Family::InvertedPendulum,
+            Family::Swimmer,
+            Family::Walker2d,
+            Family::HalfCheetah,
+        ] {
+            let cfg = crate::train_repr::config(&repr(Protocol::Ours, family)).unwrap();
+            assert!(!cfg.align_robots && cfg.prune_snr == 0.0, "{family:?}");
+        }
+        for family in [Family::InvertedDoublePendulum, Family::Hopper] {
+            let cfg = crate::train_repr::config(&repr(Protocol::Paper, family)).unwrap();
+            assert!(
+                !cfg.align_robots && cfg.prune_snr == 0.0,
+                "the paper's: {family:?}"
+            );
+        }
+        // The user's --set still wins over the family's lines.
+        let off = Settings::new(
+            Protocol::Ours,
+            Family::Hopper,
+            &["repr.align_robots=false".into(), "repr.prune_snr=0".into()],
+        )
+        .unwrap();
+        let cfg = crate::train_repr::config(&off.repr).unwrap();
+        assert!(!cfg.align_robots && cfg.prune_snr == 0.0);
+    }
+
+    #[test]
     fn expert_tries_default_to_one_and_are_bounded() {
-        assert_eq!(Settings::new(Protocol::Ours, &[]).unwrap().expert.tries, 1);
-        let s = Settings::new(Protocol::Ours, &["expert.tries=3".into()]).unwrap();
+        assert_eq!(
+            Settings::new(Protocol::Ours, Family::InvertedPendulum, &[])
+                .unwrap()
+                .expert
+                .tries,
+            1
+        );
+        let s = Settings::new(
+            Protocol::Ours,
+            Family::InvertedPendulum,
+            &["expert.tries=3".into()],
+        )
+        .unwrap();
         assert_eq!(s.expert.tries, 3);
-        let s = Settings::new(Protocol::Ours, &["imitate.tries=2".into()]).unwrap();
+        let s = Settings::new(
+            Protocol::Ours,
+            Family::InvertedPendulum,
+            &["imitate.tries=2".into()],
+        )
+        .unwrap();
         assert_eq!(
             (
                 s.imitate.tries,
-                Settings::new(Protocol::Ours, &[]).unwrap().imitate.tries
+                Settings::new(Protocol::Ours, Family::InvertedPendulum, &[])
+                    .unwrap()
+                    .imitate
+                    .tries
             ),
             (2, 1)
         );
         for bad in ["imitate.tries=0", "imitate.tries=9"] {
-            let e = Settings::new(Protocol::Ours, &[bad.into()])
+            let e = Settings::new(Protocol::Ours, Family::InvertedPendulum, &[bad.into()])
                 .unwrap_err()
                 .to_string();
             assert!(e.contains("imitate.tries") && e.contains("1 to 8"), "{e}");
         }
         for bad in ["expert.tries=0", "expert.tries=9", "expert.seeds=2"] {
-            let err = Settings::new(Protocol::Ours, &[bad.into()]).unwrap_err();
+            let err =
+                Settings::new(Protocol::Ours, Family::InvertedPendulum, &[bad.into()]).unwrap_err();
             let text = format!("{err:#}");
             assert!(
                 text.contains(bad.split('=').next().unwrap().trim_start_matches("expert.")),
@@ -485,7 +601,10 @@ mod tests {
             );
         }
         // An experiment.json from before the setting reads as one try.
-        let mut v = serde_json::to_value(Settings::new(Protocol::Ours, &[]).unwrap()).unwrap();
+        let mut v = serde_json::to_value(
+            Settings::new(Protocol::Ours, Family::InvertedPendulum, &[]).unwrap(),
+        )
+        .unwrap();
         v.as_object_mut().unwrap().remove("expert");
         let old: Settings = serde_json::from_value(v).unwrap();
         assert_eq!(old.expert.tries, 1);
