@@ -354,11 +354,16 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
         if args.variants.is_empty() {
             s.variants = saved.variants.clone();
         }
+        // The settings are compared by the values they choose (`Settings::same_choice`), so
+        // that `--set` lines restoring an older default resume its folder.
         let same_but_size = Setup {
             variants: saved.variants.clone(),
             seeds: saved.seeds,
+            sets: saved.sets.clone(),
+            settings: saved.settings.clone(),
             ..s.clone()
-        } == saved;
+        } == saved
+            && s.settings.same_choice(&saved.settings);
         if !same_but_size {
             bail!(
                 "{} holds a different experiment ({} {} budget {} with {} seeds, protocol {}, --set {:?}; differs in: {}); use another --out or the same options",
@@ -390,6 +395,9 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
                 saved.seeds
             );
         }
+        // The folder keeps the record of how it was made (the same values).
+        s.sets = saved.sets.clone();
+        s.settings = saved.settings.clone();
         if s != saved {
             eprintln!(
                 "extending {}: methods {} -> {}, seeds {} -> {}; finished jobs are kept, the table is rebuilt",
@@ -845,6 +853,50 @@ mod tests {
             ),
             (5, 5)
         );
+    }
+
+    /// A folder made before a default changed (here IDPend's before the alignment) is refused
+    /// with the default as it is now, and resumes, keeping its record, with `--set` lines that
+    /// restore its values.
+    #[test]
+    fn a_folder_from_an_older_default_resumes_with_lines_restoring_its_values() {
+        let out = std::env::temp_dir().join(format!("irgail_old_default_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let args = |sets: &[&str]| ExperimentArgs {
+            robot: Family::InvertedDoublePendulum,
+            obs: ObsMode::Angle,
+            targets: None,
+            out: Some(out.clone()),
+            sets: sets.iter().map(|s| s.to_string()).collect(),
+            ..ExperimentArgs::default()
+        };
+        let (_, made) = prepare(&args(&[])).unwrap();
+        // What `ours` wrote for IDPend before e9b1f3b: no alignment, no pruning.
+        let path = out.join("experiment.json");
+        let mut old: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let before = ["c_scaling=batch", "mine_rows=random", "mine_input=sample"];
+        old["settings"]["repr"] = serde_json::json!(before);
+        std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+        assert!(made.settings.repr.len() > before.len());
+        let e = prepare(&args(&[])).unwrap_err().to_string();
+        assert!(e.contains("settings.repr"), "{e}");
+        let restore = [
+            "repr.align_robots=false",
+            "repr.align_scale=true",
+            "repr.prune_snr=0",
+            "repr.prune_refit_steps=0",
+        ];
+        let (_, resumed) = prepare(&args(&restore)).unwrap();
+        assert_eq!(resumed.settings.repr, before, "the folder's record is kept");
+        assert!(resumed.sets.is_empty());
+        let kept: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(kept, old, "experiment.json unchanged");
+        // Lines that choose other values are still refused.
+        let e = prepare(&args(&["repr.align_robots=false"])).unwrap_err();
+        assert!(e.to_string().contains("settings.repr"), "{e}");
+        let _ = std::fs::remove_dir_all(&out);
     }
 
     /// `imitate.latent_reward_samples` reaches only the variants that read the codes (8 in

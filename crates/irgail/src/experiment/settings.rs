@@ -331,6 +331,31 @@ impl Settings {
     }
 }
 
+impl Settings {
+    /// Whether `self` and `other` choose the same values, however their lines are written: the
+    /// same data, imitation and expert settings, and the same representation, discriminator and
+    /// PPO configurations once their lines are applied. So an experiment made before a default
+    /// changed resumes with `--set` lines that restore its values (the protocol's name and the
+    /// `plan.` lines are not compared: the plan's numbers are part of the setup).
+    pub fn same_choice(&self, other: &Settings) -> bool {
+        if self == other {
+            return true;
+        }
+        let repr = |s: &Settings| crate::train_repr::config(&s.repr).ok();
+        let disc = |s: &Settings| crate::imitate::disc_config(&s.disc).ok();
+        let ppo = |s: &Settings| {
+            crate::train_expert::ppo_config(irgail_learn::ppo::PpoConfig::default(), None, &s.ppo)
+                .ok()
+        };
+        self.data == other.data
+            && self.imitate == other.imitate
+            && self.expert == other.expert
+            && repr(self).is_some_and(|c| Some(c) == repr(other))
+            && disc(self).is_some_and(|c| Some(c) == disc(other))
+            && ppo(self).is_some_and(|c| Some(c) == ppo(other))
+    }
+}
+
 /// Targets named on the command line: `int:k=v,k=v;ext:k=v,...` (factors not named stay at
 /// 1.0, Gymnasium's robot), or `@FILE` with that text (newlines count as `;`).
 pub fn parse_targets(
