@@ -2,7 +2,7 @@
 //! checkpoints round-trip.
 use candle_core::Device;
 use irgail_core::toy::PointMass;
-use irgail_learn::ppo::{evaluate, Ppo, PpoConfig, PpoState};
+use irgail_learn::ppo::{evaluate, Ppo, PpoConfig, PpoState, Saved};
 use rand::SeedableRng;
 
 fn config() -> PpoConfig {
@@ -211,16 +211,20 @@ fn a_resumed_run_is_the_uninterrupted_run_bit_for_bit() {
     for _ in 0..3 {
         first.train_iteration().unwrap();
     }
-    let saved = first.checkpoint_state();
+    let saved = first.saved_state(Saved::Checkpoint);
     let e = saved
         .episodes
         .as_ref()
         .expect("the point mass keeps snapshots");
     assert!(e.lengths.iter().any(|&l| l > 0), "{:?}", e.lengths);
+    assert!(
+        first.saved_state(Saved::Policy).episodes.is_none(),
+        "a finished policy's state holds no episodes"
+    );
     let dir = std::env::temp_dir().join(format!("irgail-ppo-resume-{}", std::process::id()));
     irgail_learn::checkpoint::save(
         &dir,
-        "checkpoint",
+        Saved::Checkpoint.stem(),
         &first.tensors().unwrap(),
         serde_json::json!({ "ppo": saved }),
     )

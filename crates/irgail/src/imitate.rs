@@ -19,7 +19,7 @@ use irgail_learn::imitation::{
     DiscConfig, Discriminator, EncodedParts, ExpertData, Features, Featurizer, Imitator,
     ImitatorState,
 };
-use irgail_learn::ppo::{evaluate, Ppo, PpoState};
+use irgail_learn::ppo::{evaluate, Ppo, PpoState, Saved};
 use irgail_learn::repr::ReprModel;
 use irgail_robots::{Family, ObsMode, RobotEnv};
 use serde::{Deserialize, Serialize};
@@ -435,19 +435,14 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
         args.seed,
         rng_state,
     )?;
-    let save = |im: &Imitator<RobotEnv>, stem: &str| -> Result<()> {
+    let save = |im: &Imitator<RobotEnv>, kind: Saved| -> Result<()> {
         let mut tensors = im.ppo.tensors()?;
         tensors.extend(im.disc.tensors()?);
         // A checkpoint also holds the episodes under way (a resumed run continues them bit for bit).
-        let ppo = if stem == "checkpoint" {
-            im.ppo.checkpoint_state()
-        } else {
-            im.ppo.state.clone()
-        };
         let meta = serde_json::json!({
-            "run": run, "ppo": ppo, "imitation": info, "state": im.state()
+            "run": run, "ppo": im.ppo.saved_state(kind), "imitation": info, "state": im.state()
         });
-        irgail_learn::checkpoint::save(&args.out, stem, &tensors, meta)?;
+        irgail_learn::checkpoint::save(&args.out, kind.stem(), &tensors, meta)?;
         Ok(())
     };
     let total = im.ppo.state.total_updates as u64 * cfg.batch_size() as u64;
@@ -485,11 +480,11 @@ pub fn train(args: &ImitateArgs, parent: Option<&ProgressBar>) -> Result<RunResu
         ));
         if stats.ppo.update % args.checkpoint_every == 0 || im.ppo.finished() {
             log.flush()?;
-            save(&im, "checkpoint")?;
+            save(&im, Saved::Checkpoint)?;
         }
     }
     bar.finish_and_clear();
-    save(&im, "policy")?;
+    save(&im, Saved::Policy)?;
     crate::plot::learning_curve(
         &log_path,
         &args.out.join("learning_curve.png"),

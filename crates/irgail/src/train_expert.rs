@@ -12,7 +12,7 @@ use crate::expert::{code_version, RunInfo};
 use crate::RobotArgs;
 use anyhow::{bail, Context, Result};
 use candle_core::Device;
-use irgail_learn::ppo::{Ppo, PpoConfig, PpoState, UpdateStats};
+use irgail_learn::ppo::{Ppo, PpoConfig, PpoState, Saved, UpdateStats};
 use irgail_robots::{Family, RobotEnv};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -106,16 +106,11 @@ fn make_envs(args: &TrainExpertArgs, n: usize) -> Result<Vec<RobotEnv>> {
         .collect::<Result<Vec<_>, _>>()?)
 }
 
-/// Saves `stem`.{json,safetensors}; a checkpoint also holds the episodes under way, so that a
-/// resumed run continues them bit for bit.
-fn save(dir: &Path, stem: &str, ppo: &Ppo<RobotEnv>, run: &RunInfo) -> Result<()> {
-    let state = if stem == "checkpoint" {
-        ppo.checkpoint_state()
-    } else {
-        ppo.state.clone()
-    };
-    let meta = serde_json::json!({ "run": run, "ppo": state });
-    irgail_learn::checkpoint::save(dir, stem, &ppo.tensors()?, meta)?;
+/// Saves the run as `kind`; a checkpoint also holds the episodes under way, so that a resumed
+/// run continues them bit for bit.
+fn save(dir: &Path, kind: Saved, ppo: &Ppo<RobotEnv>, run: &RunInfo) -> Result<()> {
+    let meta = serde_json::json!({ "run": run, "ppo": ppo.saved_state(kind) });
+    irgail_learn::checkpoint::save(dir, kind.stem(), &ppo.tensors()?, meta)?;
     Ok(())
 }
 
@@ -269,7 +264,7 @@ pub fn train(
         ));
         if stats.update % args.checkpoint_every == 0 || ppo.finished() {
             log.flush()?;
-            save(&args.out, "checkpoint", &ppo, &run)?;
+            save(&args.out, Saved::Checkpoint, &ppo, &run)?;
             if args.quiet {
                 eprintln!(
                     "update {} step {} return {:.1}",
@@ -283,7 +278,7 @@ pub fn train(
     } else {
         bar.finish();
     }
-    save(&args.out, "policy", &ppo, &run)?;
+    save(&args.out, Saved::Policy, &ppo, &run)?;
     crate::plot::learning_curve(
         &log_path,
         &args.out.join("learning_curve.png"),

@@ -10,4 +10,4 @@ pub mod trainer;
 pub use config::{PpoConfig, PRESETS};
 pub use eval::{evaluate, EvalResult, FrozenPolicy};
 pub use rollout::Rollout;
-pub use trainer::{EpisodesUnderWay, Ppo, PpoState, UpdateStats};
+pub use trainer::{EpisodesUnderWay, Ppo, PpoState, Saved, UpdateStats};

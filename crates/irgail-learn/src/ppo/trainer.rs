@@ -97,6 +97,26 @@ pub struct UpdateStats {
     pub update_seconds: f64,
 }
 
+/// What a learner's files are saved as: `checkpoint.*` resumes the run (with the episodes under
+/// way), `policy.*` is the finished policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Saved {
+    /// `checkpoint.{json,safetensors}`.
+    Checkpoint,
+    /// `policy.{json,safetensors}`.
+    Policy,
+}
+
+impl Saved {
+    /// The files' stem.
+    pub fn stem(self) -> &'static str {
+        match self {
+            Saved::Checkpoint => "checkpoint",
+            Saved::Policy => "policy",
+        }
+    }
+}
+
 /// A PPO learner on a vectorised environment.
 pub struct Ppo<E: Env> {
     /// Networks.
@@ -230,6 +250,15 @@ impl<E: Env> Ppo<E> {
             lengths: self.ep_len.clone(),
         });
         state
+    }
+
+    /// The state to save as `kind`: a checkpoint's holds the episodes under way
+    /// ([`Ppo::checkpoint_state`]), a finished policy's does not.
+    pub fn saved_state(&self, kind: Saved) -> PpoState {
+        match kind {
+            Saved::Checkpoint => self.checkpoint_state(),
+            Saved::Policy => self.state.clone(),
+        }
     }
 
     /// Rebuilds a learner from saved weights (`tensors`, as from [`Ppo::tensors`]) and state.
