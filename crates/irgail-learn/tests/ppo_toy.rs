@@ -25,14 +25,18 @@ fn learner_on(seed: u64, steps: u64, env_threads: usize) -> Ppo<PointMass> {
 
 fn learner_with(n_envs: usize, seed: u64, steps: u64, env_threads: usize) -> Ppo<PointMass> {
     irgail_learn::single_threaded_numerics();
-    let envs = (0..n_envs).map(|_| PointMass::new(50)).collect();
     let cfg = PpoConfig {
         env_threads,
         num_envs: n_envs,
         num_steps: 512 / n_envs,
         ..config()
     };
-    Ppo::new(cfg, envs, steps, seed, &Device::Cpu).unwrap()
+    Ppo::new(cfg, point_masses(n_envs), steps, seed, &Device::Cpu).unwrap()
+}
+
+/// `n` point masses with 50-step episodes.
+fn point_masses(n: usize) -> Vec<PointMass> {
+    (0..n).map(|_| PointMass::new(50)).collect()
 }
 
 /// A random policy scores ≈ 10 on 50-step episodes (the mass drifts off); holding it at the
@@ -165,8 +169,7 @@ fn save_and_load_give_identical_actions() {
     .unwrap();
     let (tensors, meta) = irgail_learn::checkpoint::load(&dir, "policy", &Device::Cpu).unwrap();
     let state: PpoState = serde_json::from_value(meta["ppo"].clone()).unwrap();
-    let envs = (0..4).map(|_| PointMass::new(50)).collect();
-    let restored = Ppo::restore(state, &tensors, envs, &Device::Cpu).unwrap();
+    let restored = Ppo::restore(state, &tensors, point_masses(4), &Device::Cpu).unwrap();
     let obs = [0.3f32, -0.1, 1.0, 0.5];
     let mut r1 = rand_pcg::Pcg64::seed_from_u64(5);
     let mut r2 = rand_pcg::Pcg64::seed_from_u64(5);
@@ -232,8 +235,7 @@ fn a_resumed_run_is_the_uninterrupted_run_bit_for_bit() {
     drop(first);
     let (tensors, meta) = irgail_learn::checkpoint::load(&dir, "checkpoint", &Device::Cpu).unwrap();
     let state: PpoState = serde_json::from_value(meta["ppo"].clone()).unwrap();
-    let envs = (0..4).map(|_| PointMass::new(50)).collect();
-    let mut resumed = Ppo::restore(state, &tensors, envs, &Device::Cpu).unwrap();
+    let mut resumed = Ppo::restore(state, &tensors, point_masses(4), &Device::Cpu).unwrap();
     assert!(
         resumed.state.episodes.is_none(),
         "kept only in saved states"
@@ -250,8 +252,7 @@ fn a_resumed_run_is_the_uninterrupted_run_bit_for_bit() {
     // resets, which is a different run.
     let mut old = serde_json::from_value::<PpoState>(meta["ppo"].clone()).unwrap();
     old.episodes = None;
-    let envs = (0..4).map(|_| PointMass::new(50)).collect();
-    let mut fresh = Ppo::restore(old, &tensors, envs, &Device::Cpu).unwrap();
+    let mut fresh = Ppo::restore(old, &tensors, point_masses(4), &Device::Cpu).unwrap();
     for _ in 0..3 {
         fresh.train_iteration().unwrap();
     }
@@ -259,8 +260,7 @@ fn a_resumed_run_is_the_uninterrupted_run_bit_for_bit() {
     // Episodes for another number of environments are refused, naming both counts.
     let mut bad: PpoState = serde_json::from_value(meta["ppo"].clone()).unwrap();
     bad.episodes.as_mut().unwrap().envs.pop();
-    let envs = (0..4).map(|_| PointMass::new(50)).collect();
-    let err = Ppo::restore(bad, &tensors, envs, &Device::Cpu)
+    let err = Ppo::restore(bad, &tensors, point_masses(4), &Device::Cpu)
         .err()
         .unwrap()
         .to_string();
