@@ -329,9 +329,7 @@ impl Settings {
             plan,
         })
     }
-}
 
-impl Settings {
     /// Whether `self` and `other` choose the same values, however their lines are written: the
     /// same data, imitation and expert settings, and the same representation, discriminator and
     /// PPO configurations once their lines are applied. So an experiment made before a default
