@@ -132,6 +132,21 @@ fn find(results: &[Results], col: usize) -> Option<&Results> {
     results.iter().find(|r| r.family == family && r.obs == obs)
 }
 
+/// The experiment whose (mode, method) cell column `col` shows: the first one named for the
+/// column, or, where it did not run that method, the first later one of the column with the
+/// same references (the same demonstrations, targets and target experts), so that an A/B arm
+/// of one method and the column it was run on fill one column together.
+fn source(results: &[Results], col: usize, mode: Mode, v: Variant) -> Option<&Results> {
+    let first = find(results, col)?;
+    if first.cell(mode, v).is_some() {
+        return Some(first);
+    }
+    results
+        .iter()
+        .filter(|r| column_of(r) == Some(col) && r.reference == first.reference)
+        .find(|r| r.cell(mode, v).is_some())
+}
+
 fn mode_label(m: Mode) -> &'static str {
     match m {
         Mode::Interpolation => "Int.",
@@ -272,7 +287,7 @@ pub fn markdown_norm(results: &[Results], norm: Norm) -> String {
         s.push_str(&format!("| {} | {} |", mode_label(mode), v.label()));
         #[allow(clippy::needless_range_loop)]
         for col in 0..COLUMNS.len() {
-            let ours = find(results, col)
+            let ours = source(results, col, mode, v)
                 .and_then(|r| cell_text(r, mode, v, norm))
                 .map(|(m, sd)| format!("{m:.2}±{sd:.2}"))
                 .unwrap_or_else(|| "–".into());
@@ -318,7 +333,7 @@ pub fn latex(results: &[Results]) -> String {
         ));
         #[allow(clippy::needless_range_loop)]
         for col in 0..COLUMNS.len() {
-            let ours = find(results, col)
+            let ours = source(results, col, mode, v)
                 .and_then(|r| r.cell(mode, v))
                 .map(|c| format!("${:.2}\\pm{:.2}$", c.mean, c.std))
                 .unwrap_or_else(|| "--".into());
@@ -388,14 +403,23 @@ pub fn run(args: &TableArgs) -> Result<()> {
             .iter()
             .find(|o| o.family == r.family && o.obs == r.obs)
         {
-            eprintln!(
-                "{}: a second {} ({}) experiment (budget {}); the table shows the first one named (budget {})",
-                d.display(),
-                r.family,
-                r.obs,
-                r.budget,
-                first.budget
-            );
+            if first.reference == r.reference {
+                eprintln!(
+                    "{}: a second {} ({}) experiment with the same references; it fills only the methods the first one named did not run",
+                    d.display(),
+                    r.family,
+                    r.obs
+                );
+            } else {
+                eprintln!(
+                    "{}: a second {} ({}) experiment (budget {}) with other references (demonstrations, targets or target experts); not combined, the table shows the first one named (budget {})",
+                    d.display(),
+                    r.family,
+                    r.obs,
+                    r.budget,
+                    first.budget
+                );
+            }
         }
         if column_of(&r).is_none() {
             eprintln!(

@@ -386,6 +386,66 @@ fn table_reads_a_results_folder_glob() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// An A/B arm that ran IR-GAIL only, named before its column: the column's Hopper cells take
+/// IR-GAIL from the arm and GAIL/TPIL from the column, whose references are the arm's; a column
+/// with other references fills nothing.
+#[test]
+fn table_fills_a_column_from_an_arm_with_the_same_references() {
+    let dir = std::env::temp_dir().join(format!("irgail-table-fill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
+    let copy = |from: &std::path::Path, to: &std::path::Path| {
+        std::fs::create_dir_all(to).unwrap();
+        for f in ["experiment.json", "reference.json", "results.json"] {
+            std::fs::copy(from.join(f), to.join(f)).unwrap();
+        }
+    };
+    copy(&fixture.join("ab/hopper_rs8"), &dir.join("arm"));
+    copy(&fixture.join("hopper_angle_small"), &dir.join("column"));
+    copy(&fixture.join("hopper_angle_small"), &dir.join("other"));
+    // The same column with another pooled reference: other demonstrations.
+    let p = dir.join("other/results.json");
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    r["reference"]["expert_return"] = serde_json::json!(1234.5);
+    std::fs::write(&p, r.to_string()).unwrap();
+    // The pooled table's row of `label`, as the Hopper cell (4th column) and the IDPend one.
+    let cell = |out: &str, label: &str| -> String {
+        let pooled = out.split("the paper's normalisation").nth(1).unwrap();
+        let row = pooled
+            .lines()
+            .find(|l| l.starts_with(label))
+            .unwrap_or_else(|| panic!("no row {label} in {pooled}"));
+        row.split('|').nth(6).unwrap().trim().to_string()
+    };
+    let table = |names: &[&str]| {
+        let paths: Vec<String> = names
+            .iter()
+            .map(|n| dir.join(n).display().to_string())
+            .collect();
+        let mut all = vec!["table", "--format", "markdown"];
+        all.extend(paths.iter().map(String::as_str));
+        let o = irgail(&all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        (String::from_utf8_lossy(&o.stdout).to_string(), stderr(&o))
+    };
+    // The compact copies' pooled scores (docs/results.md): the arm's IR-GAIL 1.57 ± 0.35, the
+    // column's GAIL 1.10 ± 0.45 and IR-GAIL 1.51 ± 0.34.
+    let (out, err) = table(&["arm", "column"]);
+    assert!(err.contains("same references"), "{err}");
+    assert_eq!(cell(&out, "| Int. | IR-GAIL |"), "1.57±0.35 (0.99±0.01)");
+    assert_eq!(cell(&out, "| Int. | GAIL |"), "1.10±0.45 (0.90±0.02)");
+    // The column named first keeps its own IR-GAIL.
+    let (out, _) = table(&["column", "arm"]);
+    assert_eq!(cell(&out, "| Int. | IR-GAIL |"), "1.51±0.34 (0.99±0.01)");
+    // Other references: nothing is combined.
+    let (out, err) = table(&["arm", "other"]);
+    assert!(err.contains("other references"), "{err}");
+    assert_eq!(cell(&out, "| Int. | IR-GAIL |"), "1.57±0.35 (0.99±0.01)");
+    assert_eq!(cell(&out, "| Int. | GAIL |"), "– (0.90±0.02)");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn plan_overrides_and_expert_tries_reach_the_plan() {
     let dir = std::env::temp_dir().join(format!("irgail-cli-plan-{}", std::process::id()));

@@ -5,7 +5,7 @@ use irgail_robots::{Family, ObsMode};
 use serde::{Deserialize, Serialize};
 
 /// `reference.json`: the returns that define the normalisation.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Reference {
     /// Mean demonstration return of the experts on their own robots (R_expert).
     pub expert_return: f64,
