@@ -344,19 +344,42 @@ fn zero_counts_and_repeated_parameters_are_refused() {
     );
 }
 
+/// An empty scratch folder named `tag` and the committed compact copies of experiments
+/// (`docs/results`) to copy from.
+fn table_scratch(tag: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
+    (dir, fixture)
+}
+
+/// An experiment's three table files copied from `from` to `to` (created).
+fn copy(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for f in ["experiment.json", "reference.json", "results.json"] {
+        std::fs::copy(from.join(f), to.join(f)).unwrap();
+    }
+}
+
+/// `irgail table --format markdown` on the folders `names` under `dir`, which must succeed:
+/// (stdout, stderr).
+fn table_of(dir: &std::path::Path, names: &[&str]) -> (String, String) {
+    let paths: Vec<String> = names
+        .iter()
+        .map(|n| dir.join(n).display().to_string())
+        .collect();
+    let mut all = vec!["table", "--format", "markdown"];
+    all.extend(paths.iter().map(String::as_str));
+    let o = irgail(&all);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (String::from_utf8_lossy(&o.stdout).to_string(), stderr(&o))
+}
+
 /// `irgail table docs/results/*`: a file, a folder of A/B arms and an extra (non-column)
 /// experiment are named and skipped; the columns' experiments are read.
 #[test]
 fn table_reads_a_results_folder_glob() {
-    let dir = std::env::temp_dir().join(format!("irgail-table-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
-    let copy = |from: &std::path::Path, to: &std::path::Path| {
-        std::fs::create_dir_all(to).unwrap();
-        for f in ["experiment.json", "reference.json", "results.json"] {
-            std::fs::copy(from.join(f), to.join(f)).unwrap();
-        }
-    };
+    let (dir, fixture) = table_scratch("irgail-table");
     copy(&fixture.join("readme_default"), &dir.join("readme_default"));
     copy(&fixture.join("readme_default"), &dir.join("ab/arm_1"));
     copy(
@@ -364,19 +387,13 @@ fn table_reads_a_results_folder_glob() {
         &dir.join("swimmer_keypoint_small"),
     );
     std::fs::write(dir.join("notes.md"), "text").unwrap();
-    let args: Vec<String> = ["ab", "notes.md", "readme_default", "swimmer_keypoint_small"]
-        .iter()
-        .map(|n| dir.join(n).display().to_string())
-        .collect();
-    let mut all = vec!["table", "--format", "markdown"];
-    all.extend(args.iter().map(String::as_str));
-    let o = irgail(&all);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let err = stderr(&o);
+    let (out, err) = table_of(
+        &dir,
+        &["ab", "notes.md", "readme_default", "swimmer_keypoint_small"],
+    );
     assert!(err.contains("holds 1 experiments (A/B arms)"), "{err}");
     assert!(err.contains("notes.md: a file"), "{err}");
     assert!(err.contains("not a column of the paper's Table 1"), "{err}");
-    let out = String::from_utf8_lossy(&o.stdout);
     // The IPend (K) column is filled (the README default scored 1.00 everywhere).
     let row = out
         .lines()
@@ -391,15 +408,7 @@ fn table_reads_a_results_folder_glob() {
 /// with other references fills nothing.
 #[test]
 fn table_fills_a_column_from_an_arm_with_the_same_references() {
-    let dir = std::env::temp_dir().join(format!("irgail-table-fill-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
-    let copy = |from: &std::path::Path, to: &std::path::Path| {
-        std::fs::create_dir_all(to).unwrap();
-        for f in ["experiment.json", "reference.json", "results.json"] {
-            std::fs::copy(from.join(f), to.join(f)).unwrap();
-        }
-    };
+    let (dir, fixture) = table_scratch("irgail-table-fill");
     copy(&fixture.join("ab/hopper_rs8"), &dir.join("arm"));
     copy(&fixture.join("hopper_angle_small"), &dir.join("column"));
     copy(&fixture.join("hopper_angle_small"), &dir.join("other"));
@@ -418,17 +427,7 @@ fn table_fills_a_column_from_an_arm_with_the_same_references() {
             .unwrap_or_else(|| panic!("no row {label} in {pooled}"));
         row.split('|').nth(6).unwrap().trim().to_string()
     };
-    let table = |names: &[&str]| {
-        let paths: Vec<String> = names
-            .iter()
-            .map(|n| dir.join(n).display().to_string())
-            .collect();
-        let mut all = vec!["table", "--format", "markdown"];
-        all.extend(paths.iter().map(String::as_str));
-        let o = irgail(&all);
-        assert!(o.status.success(), "{}", stderr(&o));
-        (String::from_utf8_lossy(&o.stdout).to_string(), stderr(&o))
-    };
+    let table = |names: &[&str]| table_of(&dir, names);
     // The compact copies' pooled scores (docs/results.md): the arm's IR-GAIL 1.57 ± 0.35, the
     // column's GAIL 1.10 ± 0.45 and IR-GAIL 1.51 ± 0.34.
     let (out, err) = table(&["arm", "column"]);
