@@ -418,7 +418,7 @@ fn table_fills_a_column_from_an_arm_with_the_same_references() {
         serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
     r["reference"]["expert_return"] = serde_json::json!(1234.5);
     std::fs::write(&p, r.to_string()).unwrap();
-    // The pooled table's row of `label`, as the Hopper cell (4th column) and the IDPend one.
+    // The Hopper cell (the table's 4th column) of row `label` in the pooled table.
     let cell = |out: &str, label: &str| -> String {
         let pooled = out.split("the paper's normalisation").nth(1).unwrap();
         let row = pooled
