@@ -5,8 +5,8 @@
 //! its own checkpoint):
 //! 1. `experiment.json`: the plan (budget numbers), the settings (`--protocol`, `--set`), expert
 //!    robots and targets (sampled with fixed seeds: experts 7000 in B, interpolation targets
-//!    7001 in B, extrapolation targets 7002 outside B and spread over directions; or named with
-//!    `--targets`);
+//!    7001 in B, extrapolation targets 7002 outside B and spread over directions; `--target-draw N`:
+//!    7001 + 2N and 7002 + 2N, held-out targets; or named with `--targets`);
 //! 2. `experts/expert_<i>/`: PPO experts on the true reward (`train-expert`, seeds 100 + i);
 //! 3. `references/<mode>_<t>/`: a PPO expert on each target robot with the true reward, the
 //!    experts' budget and preset (seed 300 + k): the per-target reference score;
@@ -72,8 +72,14 @@ pub struct ExperimentArgs {
     pub protocol: Protocol,
     /// Evaluate on exactly these robots: `int:k=v,...;ext:k=v,...` (or `@FILE`), checked
     /// against the configuration space and against B.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "target_draw")]
     pub targets: Option<String>,
+    /// Which draw of the budget's targets to evaluate on: 0, the table's (seeds 7001 in B and
+    /// 7002 outside it); N ≥ 1, other robots drawn the same way (seeds 7001 + 2N and
+    /// 7002 + 2N): held-out targets, so that a setting can be chosen without looking at the
+    /// table's own.
+    #[arg(long, default_value_t = 0)]
+    pub target_draw: u64,
     /// Run only these algorithms (comma separated; default all five).
     #[arg(long, value_delimiter = ',')]
     pub variants: Vec<Variant>,
@@ -126,6 +132,7 @@ impl Default for ExperimentArgs {
             sets: Vec::new(),
             protocol: Protocol::Ours,
             targets: Some(DEFAULT_TARGETS.to_string()),
+            target_draw: 0,
             variants: vec![Variant::Gail, Variant::Tpil, Variant::Irgail],
             quiet: false,
             plan: false,
@@ -282,10 +289,19 @@ fn setup(args: &ExperimentArgs) -> Result<Setup> {
     }
     let (interpolation, extrapolation) = match &args.targets {
         Some(spec) => settings::parse_targets(args.robot, &ball, spec)?,
-        None => (
-            ball.sample_inside(args.robot, plan.targets_per_mode, 7001)?,
-            ball.sample_outside_spread(args.robot, plan.targets_per_mode, 7002)?,
-        ),
+        None => {
+            let seed = args
+                .target_draw
+                .checked_mul(2)
+                .and_then(|d| d.checked_add(7002))
+                .with_context(|| {
+                    format!("--target-draw {}: too large for a seed", args.target_draw)
+                })?;
+            (
+                ball.sample_inside(args.robot, plan.targets_per_mode, seed - 1)?,
+                ball.sample_outside_spread(args.robot, plan.targets_per_mode, seed)?,
+            )
+        }
     };
     let variants = if args.variants.is_empty() {
         Variant::ALL.to_vec()
@@ -819,6 +835,48 @@ mod tests {
             s.variants,
             vec![Variant::Gail, Variant::Tpil, Variant::Irgail]
         );
+    }
+
+    /// `--target-draw 1` evaluates on other robots than the table's, drawn the same way: three
+    /// per mode, inside B and outside it, none of them one of draw 0's.
+    #[test]
+    fn a_second_target_draw_gives_other_targets_drawn_the_same_way() {
+        let draw = |n: u64| {
+            setup(&ExperimentArgs {
+                robot: Family::Hopper,
+                obs: ObsMode::Angle,
+                targets: None,
+                target_draw: n,
+                ..ExperimentArgs::default()
+            })
+            .unwrap()
+        };
+        let (table, held_out) = (draw(0), draw(1));
+        let ball = Ball::default_for(Family::Hopper);
+        assert_eq!(
+            table.interpolation,
+            ball.sample_inside(Family::Hopper, 3, 7001).unwrap()
+        );
+        assert_eq!(held_out.interpolation.len(), 3);
+        assert_eq!(held_out.extrapolation.len(), 3);
+        assert!(held_out.interpolation.iter().all(|c| ball.contains(c)));
+        assert!(held_out.extrapolation.iter().all(|c| !ball.contains(c)));
+        for t in held_out.interpolation.iter().chain(&held_out.extrapolation) {
+            let seen = table.interpolation.iter().chain(&table.extrapolation);
+            assert!(
+                seen.into_iter().all(|u| u != t),
+                "{t:?} is one of the table's"
+            );
+        }
+        let e = setup(&ExperimentArgs {
+            targets: None,
+            target_draw: u64::MAX,
+            ..ExperimentArgs::default()
+        })
+        .err()
+        .unwrap()
+        .to_string();
+        assert!(e.contains("--target-draw 18446744073709551615"), "{e}");
     }
 
     /// The codes' discriminator takes 40 steps in `ours` and the raw ones the authors' 10; the
