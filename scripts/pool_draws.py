@@ -1,0 +1,59 @@
+#!/usr/bin/env python3
+"""Pool the runs of several experiments of one column (e.g. the table's targets and a held-out
+`--target-draw`): per mode and variant, the mean of each experiment and the mean ± standard
+error over all their runs, normalised per target and pooled (the paper's). Each run's score is
+the one its own experiment's references give, so experiments with other targets pool fairly.
+
+    scripts/pool_draws.py DIR [DIR ...]   # e.g. docs/results/ab/idp_default_column docs/results/heldout/idp
+"""
+import json
+import statistics
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+
+def load(d):
+    runs = json.loads((Path(d) / "results.json").read_text())["runs"]
+    cells = defaultdict(lambda: ([], []))
+    for r in runs:
+        target, pooled = cells[(r["mode"], r["variant"])]
+        target.append(r["normalized_target"])
+        pooled.append(r["normalized"])
+    return cells
+
+
+def mean_se(x):
+    x = [v for v in x if v is not None]
+    if len(x) < 2:
+        return f"{x[0]:.2f}" if x else "–"
+    return f"{statistics.fmean(x):.2f} ± {statistics.stdev(x) / len(x) ** 0.5:.2f}"
+
+
+def main(dirs):
+    if not dirs:
+        sys.exit(__doc__)
+    exps = [load(d) for d in dirs]
+    keys = sorted(set().union(*exps), key=lambda k: (k[0] != "interpolation", k[1]))
+    names = [Path(d).name for d in dirs]
+    head = ["mode", "variant"] + [f"{n} (target / pooled)" for n in names]
+    head += ["all: per target (mean ± se)", "all: pooled (mean ± se)", "runs"]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for k in keys:
+        row = [k[0][:3] + ".", k[1]]
+        every_t, every_p = [], []
+        for e in exps:
+            if k not in e:
+                row.append("–")
+                continue
+            t, p = e[k]
+            every_t += t
+            every_p += p
+            row.append(f"{statistics.fmean(t):.2f} / {statistics.fmean(p):.2f} ({len(t)})")
+        row += [mean_se(every_t), mean_se(every_p), str(len(every_p))]
+        print("| " + " | ".join(row) + " |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
