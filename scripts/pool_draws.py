@@ -23,8 +23,18 @@ def load(d):
     return cells
 
 
+def scored(x):
+    """The runs with a score (experiments from before the per-target reference have none)."""
+    return [v for v in x if v is not None]
+
+
+def mean(x):
+    x = scored(x)
+    return f"{statistics.fmean(x):.2f}" if x else "–"
+
+
 def mean_se(x):
-    x = [v for v in x if v is not None]
+    x = scored(x)
     if len(x) < 2:
         return f"{x[0]:.2f}" if x else "–"
     return f"{statistics.fmean(x):.2f} ± {statistics.stdev(x) / len(x) ** 0.5:.2f}"
@@ -50,7 +60,7 @@ def main(dirs):
             t, p = e[k]
             every_t += t
             every_p += p
-            row.append(f"{statistics.fmean(t):.2f} / {statistics.fmean(p):.2f} ({len(t)})")
+            row.append(f"{mean(t)} / {mean(p)} ({len(t)})")
         row += [mean_se(every_t), mean_se(every_p), str(len(every_p))]
         print("| " + " | ".join(row) + " |")
 
