@@ -203,6 +203,10 @@ fn experiment_refuses_bad_settings_and_targets_before_running() {
             "must lie outside B",
         ),
         (&["--targets", "ext:pole_length=9"], "pole_length"),
+        (
+            &["--targets", "ext:pole_length=2.9", "--target-draw", "1"],
+            "cannot be used with '--target-draw",
+        ),
         (&["--set", "repr.no_such_field=1"], "no_such_field"),
         (&["--set", "disc.reward=sometimes"], "disc"),
         (&["--set", "data.random_region=moon"], "data"),
