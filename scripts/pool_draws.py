@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Pool the runs of several experiments of one column (e.g. the table's targets and a held-out
 `--target-draw`): per mode and variant, the mean of each experiment and the mean ± standard
-error over all their runs, normalised per target and pooled (the paper's). Each run's score is
+error over all their runs, normalised per target and pooled (the paper's), and the same over
+both modes together (rows "bot."). Each run's score is
 the one its own experiment's references give, so experiments with other targets pool fairly.
 
     scripts/pool_draws.py DIR [DIR ...]   # e.g. docs/results/ab/idp_default_column docs/results/heldout/idp
@@ -20,6 +21,11 @@ def load(d):
         target, pooled = cells[(r["mode"], r["variant"])]
         target.append(r["normalized_target"])
         pooled.append(r["normalized"])
+    # Both modes together per variant (the statistic of docs/results.md's draw-2 rule).
+    for (mode, variant), (t, q) in list(cells.items()):
+        both_t, both_p = cells[("both", variant)]
+        both_t += t
+        both_p += q
     return cells
 
 
@@ -44,7 +50,7 @@ def main(dirs):
     if not dirs:
         sys.exit(__doc__)
     exps = [load(d) for d in dirs]
-    keys = sorted(set().union(*exps), key=lambda k: (k[0] != "interpolation", k[1]))
+    keys = sorted(set().union(*exps), key=lambda k: (["interpolation", "extrapolation", "both"].index(k[0]), k[1]))
     names = [Path(d).name for d in dirs]
     head = ["mode", "variant"] + [f"{n} (target / pooled)" for n in names]
     head += ["all: per target (mean ± se)", "all: pooled (mean ± se)", "runs"]
