@@ -32,11 +32,13 @@ pub enum Protocol {
     /// the failed seeds"; 10 for every method before 2026-12-17), and 8 reward samples for
     /// those (since 2026-12-20). On IDPend and Hopper also the codes shifted per robot and
     /// pruned at a signal-to-noise ratio of 0.1 (`ours_aligned`; since 2026-12-21): it meets
-    /// the invariance goal there. On IDPend IR-GAIL's discriminator takes the authors' 10 steps
-    /// (`ours_disc_steps`; since 2026-12-21). Elsewhere not the pruning of the codes' dead dimensions
-    /// (`repr.prune_snr`): it makes the means invariant, but IR-GAIL imitated a little worse
-    /// with it in all six cells measured at 0.01 (docs/results.md, "Pruning the codes' dead
-    /// dimensions"; the default at a3d58d0 only).
+    /// the invariance goal there. IDPend keeps 40 steps too: the authors' 10, chosen there by a
+    /// pre-registered rule on held-out draw 2 (23cc6cd), were level on draw 3 and lost the
+    /// table's extrapolation (0.85 → 0.36 pooled, an exact A/B), so it was reverted the same day
+    /// (docs/results.md, "Draw 2 chooses, draw 3 tests"). Elsewhere not the pruning of the
+    /// codes' dead dimensions (`repr.prune_snr`): it makes the means invariant, but IR-GAIL
+    /// imitated a little worse with it in all six cells measured at 0.01 (docs/results.md,
+    /// "Pruning the codes' dead dimensions"; the default at a3d58d0 only).
     Ours,
 }
 
@@ -75,7 +77,6 @@ impl Protocol {
             Protocol::Ours => ours
                 .iter()
                 .chain(ours_aligned(family))
-                .chain(ours_disc_steps(family))
                 .map(|l| l.to_string())
                 .collect(),
         }
@@ -98,18 +99,6 @@ fn ours_aligned(family: Family) -> &'static [&'static str] {
             "repr.prune_snr=0.1",
             "repr.prune_refit_steps=2000",
         ],
-        _ => &[],
-    }
-}
-
-/// IR-GAIL's discriminator steps per iteration in `ours` where a family's differ from the 40
-/// chosen on Swimmer (K): IDPend takes the authors' 10, chosen on held-out draw 2 by a rule
-/// committed before it ran (mean per-target score over both modes, 18 runs each: 0.91 with 10
-/// against 0.87 with 40, inside the runs' spread; docs/results.md, "Draw 2 chooses, draw 3
-/// tests").
-fn ours_disc_steps(family: Family) -> &'static [&'static str] {
-    match family {
-        Family::InvertedDoublePendulum => &["imitate.latent_disc_updates=10"],
         _ => &[],
     }
 }
@@ -541,16 +530,16 @@ mod tests {
     }
 
     #[test]
-    fn ours_gives_idpends_codes_discriminator_ten_steps_and_the_user_can_override() {
+    fn ours_gives_every_familys_codes_discriminator_forty_steps_and_the_user_can_override() {
         let steps = |family, sets: &[String]| {
             Settings::new(Protocol::Ours, family, sets)
                 .unwrap()
                 .imitate
                 .latent_disc_updates
         };
-        assert_eq!(steps(Family::InvertedDoublePendulum, &[]), 10);
         for family in [
             Family::InvertedPendulum,
+            Family::InvertedDoublePendulum,
             Family::Hopper,
             Family::Swimmer,
             Family::Walker2d,
@@ -558,8 +547,8 @@ mod tests {
         ] {
             assert_eq!(steps(family, &[]), 40, "{family:?}");
         }
-        let forty = ["imitate.latent_disc_updates=40".to_string()];
-        assert_eq!(steps(Family::InvertedDoublePendulum, &forty), 40);
+        let ten = ["imitate.latent_disc_updates=10".to_string()];
+        assert_eq!(steps(Family::InvertedDoublePendulum, &ten), 10);
         let paper = Settings::new(Protocol::Paper, Family::InvertedDoublePendulum, &[]).unwrap();
         assert_eq!(paper.imitate.latent_disc_updates, 0, "the disc. setting");
     }
