@@ -2,7 +2,7 @@
 """Pool the runs of several experiments of one column (e.g. the table's targets and a held-out
 `--target-draw`): per mode and variant, the mean of each experiment and the mean ± standard
 error over all their runs, normalised per target and pooled (the paper's), and the same over
-both modes together (rows "bot."). Each run's score is
+both modes together (rows "both"). Each run's score is
 the one its own experiment's references give, so experiments with other targets pool fairly.
 
     scripts/pool_draws.py DIR [DIR ...]   # e.g. docs/results/ab/idp_default_column docs/results/heldout/idp
@@ -12,6 +12,9 @@ import statistics
 import sys
 from collections import defaultdict
 from pathlib import Path
+
+MODES = ["interpolation", "extrapolation", "both"]
+LABELS = {"interpolation": "int.", "extrapolation": "ext.", "both": "both"}
 
 
 def load(d):
@@ -50,14 +53,14 @@ def main(dirs):
     if not dirs:
         sys.exit(__doc__)
     exps = [load(d) for d in dirs]
-    keys = sorted(set().union(*exps), key=lambda k: (["interpolation", "extrapolation", "both"].index(k[0]), k[1]))
+    keys = sorted(set().union(*exps), key=lambda k: (MODES.index(k[0]), k[1]))
     names = [Path(d).name for d in dirs]
     head = ["mode", "variant"] + [f"{n} (target / pooled)" for n in names]
     head += ["all: per target (mean ± se)", "all: pooled (mean ± se)", "runs"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for k in keys:
-        row = [k[0][:3] + ".", k[1]]
+        row = [LABELS[k[0]], k[1]]
         every_t, every_p = [], []
         for e in exps:
             if k not in e:

@@ -32,13 +32,11 @@ pub enum Protocol {
     /// the failed seeds"; 10 for every method before 2026-12-17), and 8 reward samples for
     /// those (since 2026-12-20). On IDPend and Hopper also the codes shifted per robot and
     /// pruned at a signal-to-noise ratio of 0.1 (`ours_aligned`; since 2026-12-21): it meets
-    /// the invariance goal there. IDPend keeps 40 steps too: the authors' 10, chosen there by a
-    /// pre-registered rule on held-out draw 2 (23cc6cd), were level on draw 3 and lost the
-    /// table's extrapolation (0.85 → 0.36 pooled, an exact A/B), so it was reverted the same day
-    /// (docs/results.md, "Draw 2 chooses, draw 3 tests"). Elsewhere not the pruning of the
-    /// codes' dead dimensions (`repr.prune_snr`): it makes the means invariant, but IR-GAIL
-    /// imitated a little worse with it in all six cells measured at 0.01 (docs/results.md,
-    /// "Pruning the codes' dead dimensions"; the default at a3d58d0 only).
+    /// the invariance goal there. The 40 steps hold on IDPend too (its 10 steps lost the
+    /// table's extrapolation: docs/results.md, "Draw 2 chooses, draw 3 tests"). Elsewhere not
+    /// the pruning of the codes' dead dimensions (`repr.prune_snr`): it makes the means
+    /// invariant, but IR-GAIL imitated a little worse with it in all six cells measured at 0.01
+    /// (docs/results.md, "Pruning the codes' dead dimensions"; the default at a3d58d0 only).
     Ours,
 }
 
@@ -537,14 +535,7 @@ mod tests {
                 .imitate
                 .latent_disc_updates
         };
-        for family in [
-            Family::InvertedPendulum,
-            Family::InvertedDoublePendulum,
-            Family::Hopper,
-            Family::Swimmer,
-            Family::Walker2d,
-            Family::HalfCheetah,
-        ] {
+        for family in Family::ALL {
             assert_eq!(steps(family, &[]), 40, "{family:?}");
         }
         let ten = ["imitate.latent_disc_updates=10".to_string()];
