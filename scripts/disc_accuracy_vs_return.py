@@ -2,8 +2,10 @@
 """How well a run's final discriminator accuracy predicts its true return, without a reward:
 for every run of the named experiment folders and variant, the mean of
 ½(disc_expert_accuracy + disc_agent_accuracy) over the last 10 rows of its progress.csv against
-its result.json return; prints Spearman's ρ (ties broken by order) and the returns per
-accuracy band.
+its result.json return; prints Spearman's ρ (ties broken by order), the returns per
+accuracy band and, over every pair of seeds on one target, what `imitate.tries` would do: how
+often the run with the lower score (the one the rule keeps) has the higher return, and the mean
+return of the kept run minus the pair's mean.
 
     scripts/disc_accuracy_vs_return.py runs/ab/swk_default_irgail runs/ab/swk_disc_upd40 ... [--variant irgail]
 
@@ -22,6 +24,7 @@ def main():
     ap.add_argument("--variant", default="irgail")
     a = ap.parse_args()
     rows = []
+    by_target = {}
     for folder in a.folders:
         for res in sorted(folder.glob(f"runs/*/{a.variant}/seed_*/result.json")):
             ret = json.loads(res.read_text())["return_mean"]
@@ -30,6 +33,7 @@ def main():
                 (float(r["disc_expert_accuracy"]) + float(r["disc_agent_accuracy"])) / 2 for r in last
             )
             rows.append((acc, ret))
+            by_target.setdefault((folder, res.parent.parent.parent.name), []).append((acc, ret))
 
     def ranks(v):
         r = [0] * len(v)
@@ -46,6 +50,20 @@ def main():
         sel = [r for acc, r in rows if lo <= acc < hi]
         if sel:
             print(f"accuracy {lo}-{hi}: {len(sel)} runs, return {min(sel):.0f} to {max(sel):.0f}")
+    right, gain = [], []
+    for runs in by_target.values():
+        for i in range(len(runs)):
+            for j in range(i + 1, len(runs)):
+                (sa, ra_), (sb, rb) = runs[i], runs[j]
+                kept = ra_ if sa <= sb else rb
+                gain.append(kept - (ra_ + rb) / 2)
+                if sa != sb and ra_ != rb:
+                    right.append((sa < sb) == (ra_ > rb))
+    if gain:
+        print(
+            f"{len(gain)} seed pairs on one target: the lower score has the higher return in "
+            f"{sum(right)} of {len(right)}; kept minus pair mean {st.mean(gain):+.0f}"
+        )
 
 
 if __name__ == "__main__":
