@@ -54,11 +54,11 @@ def main():
     for runs in by_target.values():
         for i in range(len(runs)):
             for j in range(i + 1, len(runs)):
-                (sa, ra_), (sb, rb) = runs[i], runs[j]
-                kept = ra_ if sa <= sb else rb
-                gain.append(kept - (ra_ + rb) / 2)
-                if sa != sb and ra_ != rb:
-                    right.append((sa < sb) == (ra_ > rb))
+                (score_i, ret_i), (score_j, ret_j) = runs[i], runs[j]
+                kept = ret_i if score_i <= score_j else ret_j
+                gain.append(kept - (ret_i + ret_j) / 2)
+                if score_i != score_j and ret_i != ret_j:
+                    right.append((score_i < score_j) == (ret_i > ret_j))
     if gain:
         print(
             f"{len(gain)} seed pairs on one target: the lower score has the higher return in "
