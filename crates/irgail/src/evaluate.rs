@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Options of `irgail evaluate`.
 #[derive(clap::Args)]
 pub struct EvaluateArgs {
-    /// A run directory from `irgail train-expert`.
+    /// A run directory from `irgail train-expert` or `irgail imitate`.
     #[arg(long)]
     pub policy: PathBuf,
     /// Robot family to evaluate on (must be the policy's; default: the policy's).
@@ -29,6 +29,10 @@ pub struct EvaluateArgs {
     /// Seed of the first reset (episode i uses seed + i).
     #[arg(long, default_value_t = 1000)]
     pub seed: u64,
+    /// Print one JSON object (robot, settings, every episode's return and length) instead of
+    /// the summary line.
+    #[arg(long)]
+    pub json: bool,
 }
 
 pub fn run(args: &EvaluateArgs) -> Result<()> {
@@ -50,6 +54,23 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     crate::expert::check_fits(&expert, family, env.obs_dim(), env.act_dim())?;
     let res = expert.evaluate(&mut env, args.episodes, args.seed, args.deterministic)?;
     let ((rm, rs), (lm, ls)) = (res.return_mean_std(), res.length_mean_std());
+    if args.json {
+        let out = serde_json::json!({
+            "family": family.to_string(),
+            "robot": config.to_string(),
+            "obs": mode.to_string(),
+            "deterministic": args.deterministic,
+            "episodes": args.episodes,
+            "seed": args.seed,
+            "returns": res.returns,
+            "lengths": res.lengths,
+            "return_mean": rm,
+            "return_std": rs,
+            "length_mean": lm,
+        });
+        println!("{out}");
+        return Ok(());
+    }
     println!(
         "{family} {config} ({mode}, {} policy, {} episodes): return {rm:.2} ± {rs:.2}, length {lm:.1} ± {ls:.1}",
         if args.deterministic { "deterministic" } else { "stochastic" },

@@ -85,6 +85,42 @@ fn ppo_reaches_900_on_the_inverted_pendulum() {
     assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
     let r = evaluated_return(&e);
     assert!(r >= 900.0, "deterministic return {r} after 81920 steps");
+    // `--json` holds every episode: the same mean as the summary line, and, since episode i
+    // resets from seed + i and the mean action ignores the sampler, the first five of seven
+    // episodes are the five above.
+    let json_of = |episodes: &str| -> serde_json::Value {
+        let o = run(&[
+            "evaluate",
+            "--policy",
+            d,
+            "--episodes",
+            episodes,
+            "--deterministic",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).expect("one JSON object")
+    };
+    let (five, seven) = (json_of("5"), json_of("7"));
+    let returns = |v: &serde_json::Value| -> Vec<f64> {
+        v["returns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (r5, r7) = (returns(&five), returns(&seven));
+    assert_eq!((r5.len(), r7.len()), (5, 7));
+    assert_eq!(r5[..], r7[..5]);
+    let mean5 = r5.iter().sum::<f64>() / 5.0;
+    assert!((five["return_mean"].as_f64().unwrap() - mean5).abs() < 1e-9);
+    assert!((mean5 - r).abs() < 0.006, "{mean5} against the line's {r}");
+    assert_eq!(five["lengths"].as_array().unwrap().len(), 5);
+    assert_eq!(
+        (five["seed"].as_u64(), five["deterministic"].as_bool()),
+        (Some(1000), Some(true))
+    );
     // The policy runs on another instance of the family, and refuses another family.
     let other = run(&[
         "evaluate",
