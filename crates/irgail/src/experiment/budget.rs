@@ -85,6 +85,15 @@ pub fn latent(obs_dim: usize, act_dim: usize) -> (usize, usize) {
     ((obs_dim + 1).max(12), (2 * act_dim).max(8))
 }
 
+/// Deterministic evaluation episodes of every run and per-target reference at the `small`,
+/// `table` and `paper` budgets. An episode of a robot that can fall either lasts or ends early,
+/// so a run's return is close to the fraction of its episodes that last: 10 episodes (the
+/// budgets' value until 2026-12-21; 20 at `paper`) left up to ±0.16 of binomial error on one
+/// IDPend run's score, and draw 2's per-target references moved by up to a third when measured
+/// again at 100 (docs/results.md, "Ten evaluation episodes are a noisy measure on IDPend").
+/// The episodes cost little beside training (at most 100 × 1000 steps against 300k–2M).
+pub const EVAL_EPISODES: usize = 100;
+
 /// The plan of `family` at `budget` (observation and action sizes for the latent sizes).
 pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> Plan {
     use Family::*;
@@ -109,7 +118,7 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
             },
             5_000,
             3,
-            10,
+            EVAL_EPISODES,
         ),
         Budget::Table => (
             match family {
@@ -123,7 +132,7 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
             },
             10_000,
             3,
-            10,
+            EVAL_EPISODES,
         ),
         Budget::Paper => (
             match family {
@@ -136,7 +145,7 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
             },
             10_000,
             3,
-            20,
+            EVAL_EPISODES,
         ),
     };
     Plan {

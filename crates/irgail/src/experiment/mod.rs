@@ -957,6 +957,37 @@ mod tests {
         let _ = std::fs::remove_dir_all(&out);
     }
 
+    /// The budgets evaluate on 100 episodes since 2026-12-21: a folder made with 10 is refused
+    /// with the field named, and resumes with the line restoring it.
+    #[test]
+    fn a_folder_evaluated_on_ten_episodes_resumes_with_its_line() {
+        let out = std::env::temp_dir().join(format!("irgail_eval10_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let args = |sets: &[&str]| ExperimentArgs {
+            robot: Family::InvertedDoublePendulum,
+            obs: ObsMode::Angle,
+            targets: None,
+            out: Some(out.clone()),
+            sets: sets.iter().map(|s| s.to_string()).collect(),
+            ..ExperimentArgs::default()
+        };
+        let (_, made) = prepare(&args(&[])).unwrap();
+        assert_eq!(made.plan.eval_episodes, 100);
+        let path = out.join("experiment.json");
+        let mut old: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        old["plan"]["eval_episodes"] = serde_json::json!(10);
+        std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+        let e = prepare(&args(&[])).unwrap_err().to_string();
+        assert!(
+            e.contains("plan.eval_episodes (10 in the folder, 100 asked)"),
+            "{e}"
+        );
+        let (_, resumed) = prepare(&args(&["plan.eval_episodes=10"])).unwrap();
+        assert_eq!(resumed.plan.eval_episodes, 10);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
     /// `imitate.latent_reward_samples` reaches only the variants that read the codes (8 in
     /// `ours`, none in `paper`); a user's `disc.reward_samples` sets every method's.
     #[test]
