@@ -913,21 +913,29 @@ mod tests {
         );
     }
 
+    /// A fresh temporary folder for an IDPend experiment, and the arguments that make or resume
+    /// it with `--set` lines.
+    fn idp_folder(name: &str) -> (PathBuf, impl Fn(&[&str]) -> ExperimentArgs) {
+        let out = std::env::temp_dir().join(format!("irgail_{name}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let dir = out.clone();
+        let args = move |sets: &[&str]| ExperimentArgs {
+            robot: Family::InvertedDoublePendulum,
+            obs: ObsMode::Angle,
+            targets: None,
+            out: Some(dir.clone()),
+            sets: sets.iter().map(|s| s.to_string()).collect(),
+            ..ExperimentArgs::default()
+        };
+        (out, args)
+    }
+
     /// A folder made before a default changed (here IDPend's before the alignment) is refused
     /// with the default as it is now, and resumes, keeping its record, with `--set` lines that
     /// restore its values.
     #[test]
     fn a_folder_from_an_older_default_resumes_with_lines_restoring_its_values() {
-        let out = std::env::temp_dir().join(format!("irgail_old_default_{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&out);
-        let args = |sets: &[&str]| ExperimentArgs {
-            robot: Family::InvertedDoublePendulum,
-            obs: ObsMode::Angle,
-            targets: None,
-            out: Some(out.clone()),
-            sets: sets.iter().map(|s| s.to_string()).collect(),
-            ..ExperimentArgs::default()
-        };
+        let (out, args) = idp_folder("old_default");
         let (_, made) = prepare(&args(&[])).unwrap();
         // What `ours` wrote for IDPend before e9b1f3b: no alignment, no pruning.
         let path = out.join("experiment.json");
@@ -961,16 +969,7 @@ mod tests {
     /// with the field named, and resumes with the line restoring it.
     #[test]
     fn a_folder_evaluated_on_ten_episodes_resumes_with_its_line() {
-        let out = std::env::temp_dir().join(format!("irgail_eval10_{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&out);
-        let args = |sets: &[&str]| ExperimentArgs {
-            robot: Family::InvertedDoublePendulum,
-            obs: ObsMode::Angle,
-            targets: None,
-            out: Some(out.clone()),
-            sets: sets.iter().map(|s| s.to_string()).collect(),
-            ..ExperimentArgs::default()
-        };
+        let (out, args) = idp_folder("eval10");
         let (_, made) = prepare(&args(&[])).unwrap();
         assert_eq!(made.plan.eval_episodes, 100);
         let path = out.join("experiment.json");
