@@ -4,7 +4,7 @@ against per-target references evaluated the same way.
 
 An experiment scores each imitation run and each target's own expert on `plan.eval_episodes`
 deterministic episodes (10 at `small`). Where an episode either lasts (IDPend: ≈ 9350) or
-falls early (≈ 100–300), ten episodes leave a binomial error of up to ±0.16 on one run's
+falls early (≈ 70–330), ten episodes leave a binomial error of up to ±0.16 on one run's
 score, and the same on the per-target reference it is divided by. This script reruns
 `irgail evaluate --deterministic --json` on every run in `DIR/results.json` and on every
 target expert in `DIR/references/`, `--episodes N` episodes each from the reset seeds the
@@ -55,6 +55,11 @@ def evaluate(irgail, policy, episodes, seed, out):
     return res
 
 
+def run_key(r):
+    """A run's key among the evaluations: `("run", mode, target, variant, seed)`."""
+    return ("run", r["mode"], r["target"], r["variant"], r["seed"])
+
+
 def close(a, b):
     return abs(a - b) <= 1e-6 * max(1.0, abs(b))
 
@@ -62,16 +67,16 @@ def close(a, b):
 def check_first_episodes(d, results, reference, done):
     """The first ten episodes must be the experiment's own evaluation."""
     for r in results["runs"]:
-        new = done[("run", r["mode"], r["target"], r["variant"], r["seed"])]["returns"]
+        new = done[run_key(r)]["returns"]
         old = json.loads((d / r["dir"] / "result.json").read_text())["returns"]
         n = min(len(old), len(new))
         if not all(close(a, b) for a, b in zip(new[:n], old[:n])):
             sys.exit(f"{d / r['dir']}: the first {n} episodes give {new[:n]}, "
                      f"the experiment recorded {old[:n]} (another binary or host?)")
+    n = json.loads((d / "experiment.json").read_text())["plan"]["eval_episodes"]
     for mode in MODES:
         for t, old in enumerate(reference.get(f"target_expert_{mode}", [])):
             new = done[("reference", mode, t)]["returns"]
-            n = json.loads((d / "experiment.json").read_text())["plan"]["eval_episodes"]
             if len(new) >= n and not close(sum(new[:n]) / n, old):
                 sys.exit(f"{d}: target expert {mode} {t}: its first {n} episodes average "
                          f"{sum(new[:n]) / n}, the experiment recorded {old}")
@@ -92,9 +97,8 @@ def reevaluate(d, args, pool):
             jobs[("reference", mode, t)] = (ref_dir, REFERENCE_SEED,
                                             out / "evals" / f"reference_{short}_{t}.json")
     for r in results["runs"]:
-        key = ("run", r["mode"], r["target"], r["variant"], r["seed"])
         name = f"{MODES[r['mode']]}_{r['target']}_{r['variant']}_seed_{r['seed']}.json"
-        jobs[key] = (d / r["dir"], RUN_SEED + 1000 * r["seed"], out / "evals" / name)
+        jobs[run_key(r)] = (d / r["dir"], RUN_SEED + 1000 * r["seed"], out / "evals" / name)
     futures = {k: pool.submit(evaluate, args.irgail, p, args.episodes, seed, o)
                for k, (p, seed, o) in jobs.items()}
     done = {k: f.result() for k, f in futures.items()}
@@ -108,7 +112,7 @@ def reevaluate(d, args, pool):
     new_ref["seeds"] = {"runs": f"{RUN_SEED} + 1000 * seed", "references": REFERENCE_SEED}
     runs = []
     for r in results["runs"]:
-        e = done[("run", r["mode"], r["target"], r["variant"], r["seed"])]
+        e = done[run_key(r)]
         random = reference[f"random_{r['mode']}"][r["target"]]
         ret = e["return_mean"]
         runs.append({
@@ -125,7 +129,6 @@ def reevaluate(d, args, pool):
         "source": str(d),
         "episodes": args.episodes,
         "evaluated_by": version,
-        "reference": new_ref,
         "runs": runs,
     }
     for name, obj in [("results.json", summary), ("reference.json", new_ref)]:

@@ -89,8 +89,9 @@ pub fn latent(obs_dim: usize, act_dim: usize) -> (usize, usize) {
 /// `table` and `paper` budgets. An episode of a robot that can fall either lasts or ends early,
 /// so a run's return is close to the fraction of its episodes that last: 10 episodes (the
 /// budgets' value until 2026-12-21; 20 at `paper`) left up to ±0.16 of binomial error on one
-/// IDPend run's score, and draw 2's per-target references moved by up to a third when measured
-/// again at 100 (docs/results.md, "Ten evaluation episodes are a noisy measure on IDPend").
+/// IDPend run's score: measured again at 100, 432 IDPend runs' per-target scores moved by 0.157
+/// (median) and 16 of 24 per-target references by more than 10 % (docs/results.md, "Ten
+/// evaluation episodes are a noisy measure on IDPend").
 /// The episodes cost little beside training (at most 100 × 1000 steps against 300k–2M).
 pub const EVAL_EPISODES: usize = 100;
 
