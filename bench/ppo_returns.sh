@@ -11,6 +11,11 @@
 #   envs8     CleanRL's preset with 8 envs x 256 steps (the same 2048-step batch; the fast
 #             configuration of docs/ppo.md). Env threads do not change a run's result, so it
 #             runs with one env thread: JOBS trainings stay one core each.
+#   h200      CleanRL's preset with training episodes truncated after 200 steps
+#             (`--set train_horizon=200`, bootstrapped as at the time limit); evaluation
+#             keeps the environment's 1000.
+# EVAL_EPISODES and EVAL_SEED (environment, default 10 and 1000) set the deterministic
+# evaluation; every episode's return and length are kept beside the run as RUN.eval.json.
 # OUT (environment) names the CSV, default bench/results/ppo_returns.csv.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,6 +30,8 @@ build_irgail
 runs="$root/runs/ppo_returns"
 out="${OUT:-$root/bench/results/ppo_returns.csv}"
 variants=${VARIANTS:-default tuned}
+eval_episodes=${EVAL_EPISODES:-10}
+eval_seed=${EVAL_SEED:-1000}
 mkdir -p "$runs"
 [ -f "$out" ] || echo "robot,preset,seed,steps,train_return,eval_return_mean,eval_return_std,wall_seconds,commit" > "$out"
 commit=$(git rev-parse --short HEAD)
@@ -37,6 +44,7 @@ one() {
   local preset=$variant extra=()
   case "$variant" in
     envs8) preset=default; extra=(--set num_envs=8 --set num_steps=256) ;;
+    h200) preset=default; extra=(--set train_horizon=200) ;;
   esac
   local dir="$runs/${robot}_${variant}_s${seed}_${steps}"
   local name="${robot},${variant},${seed},${steps},"
@@ -46,14 +54,15 @@ one() {
     --out "$dir" --quiet --checkpoint-every 20 > "$dir.log" 2>&1 || { echo "FAILED: $robot $variant $seed (see $dir.log)"; return 0; }
   local t1=$(date +%s)
   local train=$(tail -n 1 "$dir/progress.csv" | cut -d, -f3)
-  local eval=$("$bin" evaluate --policy "$dir" --episodes 10 --deterministic)
-  local mean=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\1/')
-  local std=$(echo "$eval" | sed -E 's/.*return ([-0-9.]+) ± ([0-9.]+).*/\2/')
+  "$bin" evaluate --policy "$dir" --episodes "$eval_episodes" --seed "$eval_seed" --deterministic \
+    --json > "$dir.eval.json"
+  local mean=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["return_mean"])' "$dir.eval.json")
+  local std=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["return_std"])' "$dir.eval.json")
   echo "${name}${train},${mean},${std},$((t1 - t0)),${commit}" >> "$out"
   echo "done: $robot $variant seed $seed: train $train, eval $mean ± $std ($((t1 - t0)) s)"
 }
 export -f one
-export runs out steps commit bin
+export runs out steps commit bin eval_episodes eval_seed
 
 # In the order of VARIANTS (the default preset first: cheaper).
 {

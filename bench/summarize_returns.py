@@ -1,6 +1,7 @@
 """Summarises bench/results/ppo_returns.csv as a Markdown table (mean ± std over seeds), next to
 CleanRL's published v4 figures at 1M steps (shared/reference/mujoco_envs.md §10.2). Variants:
-default (CleanRL's preset), envs8 (the same with 8 envs x 256 steps), tuned (rl-zoo's)."""
+default (CleanRL's preset), envs8 (the same with 8 envs x 256 steps), h200 (the same with
+training episodes truncated at 200 steps), tuned (rl-zoo's)."""
 import csv
 import statistics
 import sys
@@ -18,12 +19,12 @@ ORDER = list(CLEANRL)
 path = sys.argv[1] if len(sys.argv) > 1 else "bench/results/ppo_returns.csv"
 steps = sys.argv[2] if len(sys.argv) > 2 else "1000000"
 rows = [r for r in csv.DictReader(open(path)) if r["steps"] == steps]
-print("| robot | preset | seeds | training return (last 20 episodes) | deterministic eval (10 episodes) | CleanRL v4, 1M |")
+print("| robot | preset | seeds | training return (last 20 episodes) | deterministic eval | CleanRL v4, 1M |")
 print("|---|---|---|---|---|---|")
 for robot in ORDER:
-    for kind in ("default", "envs8", "tuned"):
+    for kind in ("default", "envs8", "h200", "tuned"):
         # "tuned" rows carry the robot's own name as their preset.
-        rs = [r for r in rows if r["robot"] == robot and (r["preset"] if r["preset"] in ("default", "envs8") else "tuned") == kind]
+        rs = [r for r in rows if r["robot"] == robot and (r["preset"] if r["preset"] in ("default", "envs8", "h200") else "tuned") == kind]
         if not rs:
             continue
         tr = [float(r["train_return"]) for r in rs]

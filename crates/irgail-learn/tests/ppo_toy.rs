@@ -270,3 +270,68 @@ fn a_resumed_run_is_the_uninterrupted_run_bit_for_bit() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `train_horizon` ends every training episode after that many steps as a truncation (not a
+/// termination), starts the next from the env's reset stream, and changes nothing before.
+#[test]
+fn the_training_horizon_truncates_episodes_and_changes_nothing_before() {
+    let rollout = |horizon: Option<usize>| {
+        irgail_learn::single_threaded_numerics();
+        let cfg = PpoConfig {
+            num_envs: 2,
+            num_steps: 64,
+            num_minibatches: 2,
+            env_threads: 1,
+            train_horizon: horizon,
+            ..config()
+        };
+        let mut ppo = Ppo::new(cfg, point_masses(2), 128, 4, &Device::Cpu).unwrap();
+        ppo.collect().unwrap()
+    };
+    let (cut, whole) = (rollout(Some(7)), rollout(None));
+    let (n, od) = (2, 2);
+    let mut truncations = 0;
+    for i in 0..n {
+        let mut len = 0;
+        for t in 0..64 {
+            let k = t * n + i;
+            len += 1;
+            assert!(len <= 7, "env {i}: an episode of {len} steps at t = {t}");
+            if cut.ends[k] {
+                if len == 7 && !cut.terminated[k] {
+                    truncations += 1;
+                    // The next row starts a new episode: not the step's own next observation.
+                    if t + 1 < 64 {
+                        let next = &cut.next_obs_raw[k * od..(k + 1) * od];
+                        let first = &cut.obs_raw[(k + n) * od..(k + n + 1) * od];
+                        assert_ne!(next, first, "env {i} was not reset at t = {t}");
+                    }
+                }
+                len = 0;
+            }
+        }
+    }
+    assert!(
+        truncations >= 2 * 8,
+        "{truncations} truncations at the horizon"
+    );
+    // 50-step episodes: without the horizon the first seven steps of each env are the same.
+    assert!((0..7 * n).all(|k| !whole.ends[k]));
+    assert_eq!(cut.obs_raw[..7 * n * od], whole.obs_raw[..7 * n * od]);
+    assert_eq!(cut.rewards[..7 * n], whole.rewards[..7 * n]);
+    assert_ne!(cut.obs_raw, whole.obs_raw);
+    // A zero horizon is refused, naming the field.
+    let cfg = PpoConfig {
+        train_horizon: Some(0),
+        ..config()
+    };
+    let err = cfg.validate().unwrap_err().to_string();
+    assert!(err.contains("train_horizon"), "{err}");
+    // Both unset-by-default fields can be set from the command line's `field=value`.
+    let set = config()
+        .set("train_horizon=200")
+        .unwrap()
+        .set("target_kl=0.02");
+    let set = set.unwrap();
+    assert_eq!((set.train_horizon, set.target_kl), (Some(200), Some(0.02)));
+}

@@ -55,6 +55,11 @@ pub struct PpoConfig {
     pub net: NetConfig,
     /// Threads that step the environments (ours; the networks run on the calling thread).
     pub env_threads: usize,
+    /// Truncate training episodes after this many steps, bootstrapping from the value of the
+    /// last observation as at the time limit (ours; none: the environment's own limit, 1000).
+    /// More episode starts per step; evaluation keeps the environment's limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train_horizon: Option<usize>,
 }
 
 impl Default for PpoConfig {
@@ -88,9 +93,13 @@ impl Default for PpoConfig {
                 log_std_init: 0.0,
             },
             env_threads: 1,
+            train_horizon: None,
         }
     }
 }
+
+/// The fields that are unset by default, so absent from a serialised config (TOML has no null).
+const OPTIONAL_FIELDS: [&str; 2] = ["target_kl", "train_horizon"];
 
 /// The names of the presets: `default` (CleanRL), `fast` (CleanRL's batch on 8 envs) and one
 /// tuned preset per robot.
@@ -260,13 +269,14 @@ impl PpoConfig {
             .iter()
             .try_fold(&table, |v, p| v.get(*p))
             .and_then(|v| v.get(leaf))
-            .is_some();
+            .is_some()
+            || (path.is_empty() && OPTIONAL_FIELDS.contains(&leaf));
         if !known {
             let valid = table
                 .as_table()
                 .map(|t| t.keys().cloned().collect::<Vec<_>>().join(", "))
                 .unwrap_or_default();
-            return Err(LearnError::config("override", key, format!("unknown field; fields: {valid}, net.hidden, net.activation, net.ortho_init, net.log_std_init")));
+            return Err(LearnError::config("override", key, format!("unknown field; fields: {valid}, {}, net.hidden, net.activation, net.ortho_init, net.log_std_init", OPTIONAL_FIELDS.join(", "))));
         }
         merge(
             &mut table,
@@ -342,6 +352,13 @@ impl PpoConfig {
         pos("max_grad_norm", self.max_grad_norm)?;
         pos("obs_clip", self.obs_clip)?;
         pos("reward_clip", self.reward_clip)?;
+        if self.train_horizon == Some(0) {
+            return Err(LearnError::config(
+                "train_horizon",
+                0,
+                "must be at least 1 step (or unset for the environment's limit)",
+            ));
+        }
         if let Some(k) = self.target_kl {
             pos("target_kl", k)?;
         }

@@ -8,7 +8,7 @@ use crate::normalize::{ObsNormalizer, RewardScaler};
 use crate::policy::ActorCritic;
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor};
-use irgail_core::{Env, ThreadedVecEnv};
+use irgail_core::{Env, ThreadedVecEnv, VecStep};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_pcg::Pcg32;
@@ -333,7 +333,10 @@ impl<E: Env> Ppo<E> {
                     *a = a.clamp(self.low[k % ad], self.high[k % ad]);
                 }
             }
-            let step = self.venv.step(&env_actions)?;
+            let mut step = self.venv.step(&env_actions)?;
+            if let Some(h) = self.state.cfg.train_horizon {
+                self.truncate_at_horizon(&mut step, h, od);
+            }
             r.obs_raw.extend_from_slice(&self.obs);
             r.obs.extend_from_slice(&norm);
             r.actions.extend_from_slice(&acted.actions);
@@ -404,6 +407,23 @@ impl<E: Env> Ppo<E> {
         }
         self.last_finished = finished_this_rollout;
         Ok(r)
+    }
+
+    /// Ends every episode that reaches `horizon` steps with this step as a truncation: its last
+    /// observation becomes the final one (bootstrapped) and the env starts a new episode,
+    /// continuing its reset stream as an auto-reset does.
+    fn truncate_at_horizon(&mut self, step: &mut VecStep, horizon: usize, od: usize) {
+        for i in 0..self.ep_len.len() {
+            let ended = step.terminated[i] || step.truncated[i];
+            if ended || self.ep_len[i] + 1 < horizon {
+                continue;
+            }
+            let last = &mut step.obs[i * od..(i + 1) * od];
+            let first = self.venv.envs_mut()[i].reset(None);
+            step.final_obs[i] = Some(last.to_vec());
+            last.copy_from_slice(&first);
+            step.truncated[i] = true;
+        }
     }
 
     fn normalize(&self, raw: &[f64], out: &mut Vec<f32>) {
