@@ -334,4 +334,6 @@ fn the_training_horizon_truncates_episodes_and_changes_nothing_before() {
         .set("target_kl=0.02");
     let set = set.unwrap();
     assert_eq!((set.train_horizon, set.target_kl), (Some(200), Some(0.02)));
+    let unset = set.set("train_horizon=none").unwrap().set("target_kl=none");
+    assert_eq!(unset.unwrap(), config());
 }

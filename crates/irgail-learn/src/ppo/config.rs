@@ -98,7 +98,8 @@ impl Default for PpoConfig {
     }
 }
 
-/// The fields that are unset by default, so absent from a serialised config (TOML has no null).
+/// The fields that are unset by default, so absent from a serialised config (TOML has no null);
+/// `FIELD=none` unsets them.
 const OPTIONAL_FIELDS: [&str; 2] = ["target_kl", "train_horizon"];
 
 /// The names of the presets: `default` (CleanRL), `fast` (CleanRL's batch on 8 envs) and one
@@ -242,7 +243,8 @@ impl PpoConfig {
         Ok(cfg)
     }
 
-    /// Applies one `field=value` override (`net.hidden=[128,128]` for nested fields).
+    /// Applies one `field=value` override (`net.hidden=[128,128]` for nested fields;
+    /// `target_kl=none` and `train_horizon=none` unset those).
     pub fn set(&self, assignment: &str) -> Result<Self> {
         let (key, value) = assignment.split_once('=').ok_or_else(|| {
             LearnError::config(
@@ -252,6 +254,14 @@ impl PpoConfig {
             )
         })?;
         let (key, value) = (key.trim(), value.trim());
+        if OPTIONAL_FIELDS.contains(&key) && value == "none" {
+            let mut cfg = self.clone();
+            match key {
+                "target_kl" => cfg.target_kl = None,
+                _ => cfg.train_horizon = None,
+            }
+            return Ok(cfg);
+        }
         let parsed: toml::Value = toml::from_str(&format!("x = {value}"))
             .or_else(|_| toml::from_str(&format!("x = \"{value}\"")))
             .map_err(|e| LearnError::config("override", assignment, e.to_string()))?;
