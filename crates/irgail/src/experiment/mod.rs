@@ -987,6 +987,30 @@ mod tests {
         let _ = std::fs::remove_dir_all(&out);
     }
 
+    /// IDPend's PPO runs cut training episodes at 200 steps since 2026-12-22: a folder made
+    /// before is refused naming `settings.ppo`, and resumes with `--set train_horizon=none`.
+    #[test]
+    fn an_idpend_folder_from_before_the_training_horizon_resumes_with_its_line() {
+        let (out, args) = idp_folder("horizon");
+        let (_, made) = prepare(&args(&[])).unwrap();
+        assert_eq!(made.settings.ppo, vec!["train_horizon=200"]);
+        let path = out.join("experiment.json");
+        let mut old: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        old["settings"]["ppo"] = serde_json::json!([]);
+        std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+        let e = prepare(&args(&[])).unwrap_err().to_string();
+        assert!(e.contains("settings.ppo"), "{e}");
+        let (_, resumed) = prepare(&args(&["train_horizon=none"])).unwrap();
+        assert!(
+            resumed.settings.ppo.is_empty(),
+            "the folder's record is kept"
+        );
+        let e = prepare(&args(&["train_horizon=300"])).unwrap_err();
+        assert!(e.to_string().contains("settings.ppo"), "{e}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
     /// `imitate.latent_reward_samples` reaches only the variants that read the codes (8 in
     /// `ours`, none in `paper`); a user's `disc.reward_samples` sets every method's.
     #[test]

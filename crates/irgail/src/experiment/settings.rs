@@ -32,7 +32,9 @@ pub enum Protocol {
     /// the failed seeds"; 10 for every method before 2026-12-17), and 8 reward samples for
     /// those (since 2026-12-20). On IDPend and Hopper also the codes shifted per robot and
     /// pruned at a signal-to-noise ratio of 0.1 (`ours_aligned`; since 2026-12-21): it meets
-    /// the invariance goal there. The 40 steps hold on IDPend too (its 10 steps lost the
+    /// the invariance goal there. On IDPend every PPO run (experts, references, learners) cuts
+    /// its training episodes at 200 steps (`ours_ppo`; since 2026-12-22). The 40 steps hold on
+    /// IDPend too (its 10 steps lost the
     /// table's extrapolation: docs/results.md, "Draw 2 chooses, draw 3 tests"). Elsewhere not
     /// the pruning of the codes' dead dimensions (`repr.prune_snr`): it makes the means
     /// invariant, but IR-GAIL imitated a little worse with it in all six cells measured at 0.01
@@ -75,6 +77,7 @@ impl Protocol {
             Protocol::Ours => ours
                 .iter()
                 .chain(ours_aligned(family))
+                .chain(ours_ppo(family))
                 .map(|l| l.to_string())
                 .collect(),
         }
@@ -97,6 +100,19 @@ fn ours_aligned(family: Family) -> &'static [&'static str] {
             "repr.prune_snr=0.1",
             "repr.prune_refit_steps=2000",
         ],
+        _ => &[],
+    }
+}
+
+/// PPO settings of `ours` per family, for experts, references and learners alike. On IDPend
+/// training episodes end after 200 steps (`train_horizon`, bootstrapped; evaluation keeps
+/// 1000): its policies fall from the harder reset states, which a balancing run otherwise
+/// meets about twice per 2048-step rollout; with the horizon the experts at c = 1 last in 96 %
+/// of episodes against 61 % (six seeds), and IR-GAIL's returns rose in both modes over the
+/// table's targets and held-out draw 1 (docs/results.md, "Training episodes cut at 200 steps").
+fn ours_ppo(family: Family) -> &'static [&'static str] {
+    match family {
+        Family::InvertedDoublePendulum => &["ppo.train_horizon=200"],
         _ => &[],
     }
 }
