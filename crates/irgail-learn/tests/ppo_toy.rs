@@ -286,9 +286,10 @@ fn the_training_horizon_truncates_episodes_and_changes_nothing_before() {
             ..config()
         };
         let mut ppo = Ppo::new(cfg, point_masses(2), 128, 4, &Device::Cpu).unwrap();
-        ppo.collect().unwrap()
+        let r = ppo.collect().unwrap();
+        (r, ppo.checkpoint_state().episodes.unwrap())
     };
-    let (cut, whole) = (rollout(Some(7)), rollout(None));
+    let ((cut, under_way), (whole, _)) = (rollout(Some(7)), rollout(None));
     let (n, od) = (2, 2);
     let mut truncations = 0;
     for i in 0..n {
@@ -314,6 +315,24 @@ fn the_training_horizon_truncates_episodes_and_changes_nothing_before() {
     assert!(
         truncations >= 2 * 8,
         "{truncations} truncations at the horizon"
+    );
+    // The logged episode joins the cut segments (up to the env's 1000 steps): its length counts
+    // from the last termination, the horizon's from the last reset.
+    for i in 0..n {
+        let since =
+            |stop: &dyn Fn(usize) -> bool| (0..64).rev().take_while(|&t| !stop(t * n + i)).count();
+        assert_eq!(
+            under_way.lengths[i],
+            since(&|k| cut.terminated[k]),
+            "env {i}"
+        );
+        assert_eq!(under_way.segments[i], since(&|k| cut.ends[k]), "env {i}");
+        assert!(under_way.segments[i] < 7);
+    }
+    assert!(
+        (0..n).any(|i| under_way.lengths[i] > 7),
+        "no logged episode outlived a segment: {:?}",
+        under_way.lengths
     );
     // 50-step episodes: without the horizon the first seven steps of each env are the same.
     assert!((0..7 * n).all(|k| !whole.ends[k]));

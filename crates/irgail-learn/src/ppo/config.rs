@@ -58,7 +58,8 @@ pub struct PpoConfig {
     /// Truncate training episodes after this many steps, bootstrapping from the value of the
     /// last observation as at the time limit (ours; none: the environment's own limit, 1000).
     /// More episode starts per step; evaluation keeps the environment's limit. The training
-    /// returns a run logs (`progress.csv`, learning curves) are then those of the cut episodes.
+    /// returns a run logs (`progress.csv`, learning curves) join the cut segments up to 1000
+    /// steps, so they keep the evaluation's scale.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub train_horizon: Option<usize>,
 }

@@ -8,7 +8,7 @@ use crate::normalize::{ObsNormalizer, RewardScaler};
 use crate::policy::ActorCritic;
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor};
-use irgail_core::{Env, ThreadedVecEnv, VecStep};
+use irgail_core::{Env, ThreadedVecEnv, VecStep, TIME_LIMIT};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_pcg::Pcg32;
@@ -58,6 +58,10 @@ pub struct EpisodesUnderWay {
     pub returns: Vec<f64>,
     /// Each episode's length so far.
     pub lengths: Vec<usize>,
+    /// Steps since each environment's last reset, for `train_horizon` (differs from `lengths`
+    /// only when the horizon cut an episode; missing in older checkpoints: `lengths`).
+    #[serde(default)]
+    pub segments: Vec<usize>,
 }
 
 /// Statistics of one update (one row of the training log).
@@ -130,8 +134,13 @@ pub struct Ppo<E: Env> {
     obs: Vec<f64>,
     low: Vec<f64>,
     high: Vec<f64>,
+    /// Return and length of each env's logged episode: segments cut by `train_horizon` are
+    /// joined up to the environment's 1000-step limit, so that logged returns keep the
+    /// evaluation's scale.
     ep_return: Vec<f64>,
     ep_len: Vec<usize>,
+    /// Steps since each env's last reset (what `train_horizon` limits).
+    seg_len: Vec<usize>,
     last_finished: usize,
 }
 
@@ -195,7 +204,7 @@ impl<E: Env> Ppo<E> {
         } else {
             None
         };
-        let (obs, ep_return, ep_len) = match state.episodes.take() {
+        let (obs, ep_return, ep_len, seg_len) = match state.episodes.take() {
             // A checkpoint with its episodes under way continues them.
             Some(e) => {
                 let bad = |why: String| LearnError::Checkpoint {
@@ -215,12 +224,24 @@ impl<E: Env> Ppo<E> {
                         .map_err(|err| bad(format!("environment {i}: {err}")))?;
                     obs.extend(o);
                 }
-                (obs, e.returns, e.lengths)
+                let segments = if e.segments.is_empty() {
+                    e.lengths.clone()
+                } else {
+                    e.segments
+                };
+                if segments.len() != n {
+                    return Err(bad(format!(
+                        "{} segment lengths for a run of {n} environments",
+                        segments.len()
+                    )));
+                }
+                (obs, e.returns, e.lengths, segments)
             }
             // Otherwise (a new run, or an older checkpoint) fresh resets, seeded by (seed, update).
             None => (
                 venv.reset(state.seed.wrapping_add((state.update as u64) << 20)),
                 vec![0.0; n],
+                vec![0; n],
                 vec![0; n],
             ),
         };
@@ -235,6 +256,7 @@ impl<E: Env> Ppo<E> {
             high: space.high,
             ep_return,
             ep_len,
+            seg_len,
             last_finished: 0,
         })
     }
@@ -248,6 +270,7 @@ impl<E: Env> Ppo<E> {
             envs,
             returns: self.ep_return.clone(),
             lengths: self.ep_len.clone(),
+            segments: self.seg_len.clone(),
         });
         state
     }
@@ -334,9 +357,10 @@ impl<E: Env> Ppo<E> {
                 }
             }
             let mut step = self.venv.step(&env_actions)?;
-            if let Some(h) = self.state.cfg.train_horizon {
-                self.truncate_at_horizon(&mut step, h, od);
-            }
+            let cut = match self.state.cfg.train_horizon {
+                Some(h) => self.truncate_at_horizon(&mut step, h, od),
+                None => vec![false; n],
+            };
             r.obs_raw.extend_from_slice(&self.obs);
             r.obs.extend_from_slice(&norm);
             r.actions.extend_from_slice(&acted.actions);
@@ -356,8 +380,13 @@ impl<E: Env> Ppo<E> {
                 r.ends.push(end);
                 self.ep_return[i] += step.rewards[i];
                 self.ep_len[i] += 1;
+                self.seg_len[i] += 1;
                 if end {
                     ended.push(i);
+                    self.seg_len[i] = 0;
+                }
+                // A cut segment continues the logged episode, up to the environment's limit.
+                if end && (!cut[i] || self.ep_len[i] >= TIME_LIMIT) {
                     self.state
                         .recent
                         .push_back((self.ep_return[i], self.ep_len[i]));
@@ -411,19 +440,22 @@ impl<E: Env> Ppo<E> {
 
     /// Ends every episode that reaches `horizon` steps with this step as a truncation: its last
     /// observation becomes the final one (bootstrapped) and the env starts a new episode,
-    /// continuing its reset stream as an auto-reset does.
-    fn truncate_at_horizon(&mut self, step: &mut VecStep, horizon: usize, od: usize) {
-        for i in 0..self.ep_len.len() {
+    /// continuing its reset stream as an auto-reset does. Returns which envs it cut.
+    fn truncate_at_horizon(&mut self, step: &mut VecStep, horizon: usize, od: usize) -> Vec<bool> {
+        let mut cut = vec![false; self.seg_len.len()];
+        for i in 0..self.seg_len.len() {
             let ended = step.terminated[i] || step.truncated[i];
-            if ended || self.ep_len[i] + 1 < horizon {
+            if ended || self.seg_len[i] + 1 < horizon {
                 continue;
             }
+            cut[i] = true;
             let last = &mut step.obs[i * od..(i + 1) * od];
             let first = self.venv.envs_mut()[i].reset(None);
             step.final_obs[i] = Some(last.to_vec());
             last.copy_from_slice(&first);
             step.truncated[i] = true;
         }
+        cut
     }
 
     fn normalize(&self, raw: &[f64], out: &mut Vec<f32>) {
