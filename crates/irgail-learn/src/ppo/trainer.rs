@@ -370,7 +370,7 @@ impl<E: Env> Ppo<E> {
             r.rewards.extend_from_slice(&step.rewards);
             // The observation that followed each step, before auto-reset.
             let mut ended = Vec::new();
-            for i in 0..n {
+            for (i, &was_cut) in cut.iter().enumerate() {
                 let next = step.final_obs[i]
                     .as_deref()
                     .unwrap_or(&step.obs[i * od..(i + 1) * od]);
@@ -386,7 +386,7 @@ impl<E: Env> Ppo<E> {
                     self.seg_len[i] = 0;
                 }
                 // A cut segment continues the logged episode, up to the environment's limit.
-                if end && (!cut[i] || self.ep_len[i] >= TIME_LIMIT) {
+                if end && (!was_cut || self.ep_len[i] >= TIME_LIMIT) {
                     self.state
                         .recent
                         .push_back((self.ep_return[i], self.ep_len[i]));
@@ -443,12 +443,12 @@ impl<E: Env> Ppo<E> {
     /// continuing its reset stream as an auto-reset does. Returns which envs it cut.
     fn truncate_at_horizon(&mut self, step: &mut VecStep, horizon: usize, od: usize) -> Vec<bool> {
         let mut cut = vec![false; self.seg_len.len()];
-        for i in 0..self.seg_len.len() {
+        for (i, c) in cut.iter_mut().enumerate() {
             let ended = step.terminated[i] || step.truncated[i];
             if ended || self.seg_len[i] + 1 < horizon {
                 continue;
             }
-            cut[i] = true;
+            *c = true;
             let last = &mut step.obs[i * od..(i + 1) * od];
             let first = self.venv.envs_mut()[i].reset(None);
             step.final_obs[i] = Some(last.to_vec());
