@@ -385,8 +385,10 @@ impl<E: Env> Ppo<E> {
                     ended.push(i);
                     self.seg_len[i] = 0;
                 }
-                // A cut segment continues the logged episode, up to the environment's limit.
-                if end && (!was_cut || self.ep_len[i] >= TIME_LIMIT) {
+                // A cut segment continues the logged episode, which ends at the environment's
+                // limit (a horizon that does not divide it ends one mid-segment).
+                let joined = self.state.cfg.train_horizon.is_some();
+                if (end && !was_cut) || (joined && self.ep_len[i] >= TIME_LIMIT) {
                     self.state
                         .recent
                         .push_back((self.ep_return[i], self.ep_len[i]));
