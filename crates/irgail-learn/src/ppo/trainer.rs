@@ -357,10 +357,12 @@ impl<E: Env> Ppo<E> {
                 }
             }
             let mut step = self.venv.step(&env_actions)?;
+            // Which envs the horizon cut (empty, without allocating, when there is none).
             let cut = match self.state.cfg.train_horizon {
                 Some(h) => self.truncate_at_horizon(&mut step, h, od),
-                None => vec![false; n],
+                None => Vec::new(),
             };
+            let joined = !cut.is_empty();
             r.obs_raw.extend_from_slice(&self.obs);
             r.obs.extend_from_slice(&norm);
             r.actions.extend_from_slice(&acted.actions);
@@ -370,7 +372,8 @@ impl<E: Env> Ppo<E> {
             r.rewards.extend_from_slice(&step.rewards);
             // The observation that followed each step, before auto-reset.
             let mut ended = Vec::new();
-            for (i, &was_cut) in cut.iter().enumerate() {
+            for i in 0..n {
+                let was_cut = cut.get(i) == Some(&true);
                 let next = step.final_obs[i]
                     .as_deref()
                     .unwrap_or(&step.obs[i * od..(i + 1) * od]);
@@ -387,7 +390,6 @@ impl<E: Env> Ppo<E> {
                 }
                 // A cut segment continues the logged episode, which ends at the environment's
                 // limit (a horizon that does not divide it ends one mid-segment).
-                let joined = self.state.cfg.train_horizon.is_some();
                 if (end && !was_cut) || (joined && self.ep_len[i] >= TIME_LIMIT) {
                     self.state
                         .recent
