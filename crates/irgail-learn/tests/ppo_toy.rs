@@ -356,3 +356,82 @@ fn the_training_horizon_truncates_episodes_and_changes_nothing_before() {
     let unset = set.set("train_horizon=none").unwrap().set("target_kl=none");
     assert_eq!(unset.unwrap(), config());
 }
+
+/// `train_horizon_random` ends each training step's episode with probability 1 / N instead of
+/// at N steps: segments are geometric with mean N (so some outlive N), the run stays
+/// reproducible, and the switch needs a horizon and is absent from a default config's record.
+#[test]
+fn the_random_training_horizon_gives_geometric_segments() {
+    let rollout = |random: bool| {
+        irgail_learn::single_threaded_numerics();
+        let cfg = PpoConfig {
+            num_envs: 2,
+            num_steps: 1024,
+            num_minibatches: 2,
+            env_threads: 1,
+            train_horizon: Some(7),
+            train_horizon_random: random,
+            ..config()
+        };
+        let mut ppo = Ppo::new(cfg, point_masses(2), 2048, 4, &Device::Cpu).unwrap();
+        ppo.collect().unwrap()
+    };
+    let segments = |r: &irgail_learn::ppo::Rollout| {
+        let n = 2;
+        let mut out = Vec::new();
+        for i in 0..n {
+            let mut len = 0;
+            for t in 0..1024 {
+                len += 1;
+                if r.ends[t * n + i] {
+                    out.push(len);
+                    len = 0;
+                }
+            }
+        }
+        out
+    };
+    let (random, again, fixed) = (rollout(true), rollout(true), rollout(false));
+    assert_eq!(random.obs_raw, again.obs_raw, "not reproducible");
+    assert_eq!(random.ends, again.ends);
+    let (lens, fixed_lens) = (segments(&random), segments(&fixed));
+    assert!(fixed_lens.iter().all(|&l| l <= 7), "{fixed_lens:?}");
+    let mean = lens.iter().sum::<usize>() as f64 / lens.len() as f64;
+    // Geometric with p = 1/7: mean 7, std ≈ 6.5; ≈ 290 segments give a standard error ≈ 0.4.
+    assert!(
+        (5.5..8.5).contains(&mean),
+        "mean segment {mean} of {} segments",
+        lens.len()
+    );
+    let longer = lens.iter().filter(|&&l| l > 14).count();
+    assert!(
+        longer * 20 > lens.len(),
+        "{longer} of {} segments longer than 14",
+        lens.len()
+    );
+    assert!(lens.contains(&1), "no one-step segment in {}", lens.len());
+    // It needs a horizon; it is settable and unsettable; a default config does not record it.
+    let err = PpoConfig {
+        train_horizon_random: true,
+        ..config()
+    }
+    .validate()
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("train_horizon_random"), "{err}");
+    let set = config()
+        .set("train_horizon=200")
+        .unwrap()
+        .set("train_horizon_random=true")
+        .unwrap();
+    assert!(set.train_horizon_random && set.train_horizon == Some(200));
+    assert!(config().set("train_horizon_random=true").is_err());
+    let unset = set.set("train_horizon_random=none").unwrap();
+    assert!(!unset.train_horizon_random);
+    assert!(!toml::to_string(&unset)
+        .unwrap()
+        .contains("train_horizon_random"));
+    assert!(toml::to_string(&set)
+        .unwrap()
+        .contains("train_horizon_random"));
+}

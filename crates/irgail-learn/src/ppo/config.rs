@@ -62,6 +62,12 @@ pub struct PpoConfig {
     /// steps, so they keep the evaluation's scale.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub train_horizon: Option<usize>,
+    /// With `train_horizon = N`: instead of cutting every training episode at N steps, end it
+    /// after each step with probability 1/N (ours), so that segments are geometric with mean N
+    /// and some run to the environment's limit: as many starts per step as the fixed cut, and
+    /// the learner still meets the states a long episode drifts into.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub train_horizon_random: bool,
 }
 
 impl Default for PpoConfig {
@@ -96,13 +102,14 @@ impl Default for PpoConfig {
             },
             env_threads: 1,
             train_horizon: None,
+            train_horizon_random: false,
         }
     }
 }
 
-/// The fields that are unset by default, so absent from a serialised config (TOML has no null);
-/// `FIELD=none` unsets them.
-const OPTIONAL_FIELDS: [&str; 2] = ["target_kl", "train_horizon"];
+/// The fields absent from a serialised config at their defaults (TOML has no null); `FIELD=none`
+/// returns them to it.
+const OPTIONAL_FIELDS: [&str; 3] = ["target_kl", "train_horizon", "train_horizon_random"];
 
 /// The names of the presets: `default` (CleanRL), `fast` (CleanRL's batch on 8 envs) and one
 /// tuned preset per robot.
@@ -260,8 +267,10 @@ impl PpoConfig {
             let mut cfg = self.clone();
             match key {
                 "target_kl" => cfg.target_kl = None,
-                _ => cfg.train_horizon = None,
+                "train_horizon" => cfg.train_horizon = None,
+                _ => cfg.train_horizon_random = false,
             }
+            cfg.validate()?;
             return Ok(cfg);
         }
         let parsed: toml::Value = toml::from_str(&format!("x = {value}"))
@@ -369,6 +378,13 @@ impl PpoConfig {
                 "train_horizon",
                 0,
                 "must be at least 1 step (or unset for the environment's limit)",
+            ));
+        }
+        if self.train_horizon_random && self.train_horizon.is_none() {
+            return Err(LearnError::config(
+                "train_horizon_random",
+                true,
+                "needs train_horizon (the segments' mean length), e.g. train_horizon=200",
             ));
         }
         if let Some(k) = self.target_kl {

@@ -10,7 +10,7 @@ use crate::{LearnError, Result};
 use candle_core::{Device, Tensor};
 use irgail_core::{Env, ThreadedVecEnv, VecStep, TIME_LIMIT};
 use rand::seq::SliceRandom;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -442,14 +442,25 @@ impl<E: Env> Ppo<E> {
         Ok(r)
     }
 
-    /// Ends every episode that reaches `horizon` steps with this step as a truncation: its last
-    /// observation becomes the final one (bootstrapped) and the env starts a new episode,
-    /// continuing its reset stream as an auto-reset does. Returns which envs it cut.
+    /// Ends every episode that reaches `horizon` steps (with `train_horizon_random`: each episode
+    /// that did not end, with probability 1 / `horizon`, one draw of the run's generator per
+    /// such env) with this step as a truncation: its last observation becomes the final one
+    /// (bootstrapped) and the env starts a new episode, continuing its reset stream as an
+    /// auto-reset does. Returns which envs it cut.
     fn truncate_at_horizon(&mut self, step: &mut VecStep, horizon: usize, od: usize) -> Vec<bool> {
+        let random = self.state.cfg.train_horizon_random;
         let mut cut = vec![false; self.seg_len.len()];
         for (i, c) in cut.iter_mut().enumerate() {
             let ended = step.terminated[i] || step.truncated[i];
-            if ended || self.seg_len[i] + 1 < horizon {
+            if ended {
+                continue;
+            }
+            let reached = if random {
+                self.state.rng.random::<f64>() * (horizon as f64) < 1.0
+            } else {
+                self.seg_len[i] + 1 >= horizon
+            };
+            if !reached {
                 continue;
             }
             *c = true;
