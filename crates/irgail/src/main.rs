@@ -19,7 +19,7 @@ static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 #[derive(Parser)]
 #[command(
     name = "irgail",
-    version,
+    version = concat!(env!("CARGO_PKG_VERSION"), " (", env!("IRGAIL_COMMIT"), ")"),
     about = "Cross-domain robot imitation with invariant representations (IR-GAIL)"
 )]
 struct Cli {

@@ -31,6 +31,25 @@ fn fails_with(args: &[&str], needle: &str) {
     );
 }
 
+/// `--version` names the commit the binary was built from, the same string every run's metadata
+/// records as `code_version`, so a binary can be matched to the results it made.
+#[test]
+fn version_names_the_commit_of_the_build() {
+    let o = irgail(&["--version"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = String::from_utf8(o.stdout).unwrap();
+    let commit = env!("IRGAIL_COMMIT");
+    assert_eq!(
+        line.trim(),
+        format!("irgail {} ({commit})", env!("CARGO_PKG_VERSION"))
+    );
+    assert!(
+        commit == "unknown"
+            || (commit.len() == 12 && commit.chars().all(|c| c.is_ascii_hexdigit())),
+        "{commit}"
+    );
+}
+
 #[test]
 fn replay_prints_one_json_object_per_step() {
     let dir = std::env::temp_dir().join(format!("irgail-cli-{}", std::process::id()));
