@@ -41,6 +41,11 @@ fn tmp(name: &str) -> PathBuf {
 
 /// results.json without its timings (wall-clock seconds differ between any two runs).
 fn results(out: &Path) -> Value {
+    results_in(&out.join("results.json"))
+}
+
+/// A results file without its timings.
+fn results_in(file: &Path) -> Value {
     fn strip(v: &mut Value) {
         match v {
             Value::Object(m) => {
@@ -51,7 +56,7 @@ fn results(out: &Path) -> Value {
             _ => {}
         }
     }
-    let text = std::fs::read_to_string(out.join("results.json")).unwrap();
+    let text = std::fs::read_to_string(file).unwrap();
     let mut v: Value = serde_json::from_str(&text).unwrap();
     strip(&mut v);
     v
@@ -207,6 +212,7 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
     // Extended by a method: only its runs are new, the table holds all three methods, and the
     // earlier runs' records are unchanged. Dropping a method is refused and changes nothing.
     let before = results(&par);
+    let table_before = std::fs::read_to_string(par.join("table.md")).unwrap();
     let more = |variants: &str, seeds: &str, extra: &[&str]| {
         irgail()
             .args(["experiment", "--budget", "smoke", "--seeds", seeds])
@@ -233,6 +239,11 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
         String::from_utf8_lossy(&extended.stderr)
     );
     assert_eq!(mtime(&kept), kept_time, "a finished job was redone");
+    // The table before the extension is kept beside the new one.
+    assert_eq!(
+        std::fs::read_to_string(par.join("table.previous.md")).unwrap(),
+        table_before
+    );
     let after = results(&par);
     let runs = |v: &Value, variant: &str| -> Vec<Value> {
         v["runs"]
@@ -261,7 +272,15 @@ fn parallel_jobs_give_the_sequential_results_and_failures_are_retried_alone() {
     );
     // Extended by a seed (planned only): the seed-1 jobs stay done, seed 2's representation and
     // runs and the table are pending; fewer seeds than the folder holds are refused.
+    let table_three = std::fs::read_to_string(par.join("table.md")).unwrap();
     ok(&more("gail,tpil,irgail", "2", &["--plan"]));
+    // Until the new table exists, the last one stays readable under its kept names.
+    assert!(!par.join("table.md").exists() && !par.join("results.json").exists());
+    assert_eq!(
+        std::fs::read_to_string(par.join("table.previous.md")).unwrap(),
+        table_three
+    );
+    assert_eq!(results_in(&par.join("results.previous.json")), after);
     let text = status(&par);
     for summary in [
         "repr       1 done, 0 failed, 0 started, 1 pending",

@@ -416,20 +416,25 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
         s.settings = saved.settings.clone();
         if s != saved {
             eprintln!(
-                "extending {}: methods {} -> {}, seeds {} -> {}; finished jobs are kept, the table is rebuilt",
+                "extending {}: methods {} -> {}, seeds {} -> {}; finished jobs are kept, the table is rebuilt (the old one is kept as table.previous.md and results.previous.json)",
                 out.display(),
                 keys(&saved.variants),
                 keys(&s.variants),
                 saved.seeds,
                 s.seeds
             );
-            // The results job's outputs are its completion marker: remove them so that it runs
-            // again once the new jobs are done (table.md first, as it is written last).
-            for f in ["table.md", "results.json"] {
-                match std::fs::remove_file(out.join(f)) {
+            // The results job's outputs are its completion marker: move them aside so that it
+            // runs again once the new jobs are done, and the old table stays readable until then
+            // (table.md first, as it is written last).
+            for (f, kept) in [
+                ("table.md", "table.previous.md"),
+                ("results.json", "results.previous.json"),
+            ] {
+                match std::fs::rename(out.join(f), out.join(kept)) {
                     Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                        return Err(e)
-                            .with_context(|| format!("cannot remove {f} in {}", out.display()))
+                        return Err(e).with_context(|| {
+                            format!("cannot move {f} to {kept} in {}", out.display())
+                        })
                     }
                     _ => {}
                 }
