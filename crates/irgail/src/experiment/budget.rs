@@ -114,7 +114,10 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
             },
             match family {
                 InvertedPendulum => 100_000,
-                InvertedDoublePendulum => 300_000,
+                // 300k until 2026-12-23: twice the steps raised IR-GAIL's mean return in both
+                // modes on fresh target draws 8 and 9, by a rule fixed before they ran
+                // (docs/results.md, "Next rule, fixed before its runs").
+                InvertedDoublePendulum => 600_000,
                 _ => 500_000,
             },
             5_000,
@@ -128,7 +131,7 @@ pub fn plan(family: Family, budget: Budget, obs_dim: usize, act_dim: usize) -> P
             },
             match family {
                 InvertedPendulum => 200_000,
-                InvertedDoublePendulum => 600_000,
+                InvertedDoublePendulum => 1_200_000,
                 _ => 1_000_000,
             },
             10_000,
