@@ -15,22 +15,28 @@ EARLY = 935.0
 FULL = 9000.0
 
 
+def run_results(d):
+    """(mode, variant, result.json) of every run of experiment folder or compact copy `d`."""
+    # experiment folders keep runs under runs/, compact copies under curves/
+    files = sorted(Path(d).glob("runs/*/*/seed_*/result.json")) + sorted(
+        Path(d).glob("curves/*/*/seed_*/result.json")
+    )
+    if not files:
+        sys.exit(f"{d}: no runs/*/*/seed_*/result.json or curves/*/*/seed_*/result.json")
+    for f in files:
+        target, variant = f.parts[-4], f.parts[-3]
+        mode = "int." if target.startswith("int") else "ext."
+        yield mode, variant, json.loads(f.read_text())
+
+
 def main(dirs):
     if not dirs:
         sys.exit(__doc__)
     counts = defaultdict(lambda: [0, 0, 0])
     for d in dirs:
-        # experiment folders keep runs under runs/, compact copies under curves/
-        files = sorted(Path(d).glob("runs/*/*/seed_*/result.json")) + sorted(
-            Path(d).glob("curves/*/*/seed_*/result.json")
-        )
-        if not files:
-            sys.exit(f"{d}: no runs/*/*/seed_*/result.json or curves/*/*/seed_*/result.json")
-        for f in files:
-            target, variant = f.parts[-4], f.parts[-3]
-            mode = "int." if target.startswith("int") else "ext."
+        for mode, variant, result in run_results(d):
             c = counts[(mode, variant)]
-            for r in json.loads(f.read_text())["returns"]:
+            for r in result["returns"]:
                 c[0 if r < EARLY else 1 if r <= FULL else 2] += 1
     print("| mode | variant | early | later | last | episodes |")
     print("|---|---|---|---|---|---|")

@@ -6,25 +6,18 @@ they are being extended (when results.json is absent) and on their compact copie
 
     scripts/mean_returns.py DIR [DIR ...]   # e.g. docs/results/ab/idp_d8_h200 docs/results/ab/idp_d9_h200
 """
-import json
 import statistics
 import sys
 from collections import defaultdict
 from pathlib import Path
 
+from falls import run_results
+
 
 def load(d):
-    # experiment folders keep runs under runs/, compact copies under curves/
-    files = sorted(Path(d).glob("runs/*/*/seed_*/result.json")) + sorted(
-        Path(d).glob("curves/*/*/seed_*/result.json")
-    )
-    if not files:
-        sys.exit(f"{d}: no runs/*/*/seed_*/result.json or curves/*/*/seed_*/result.json")
     cells = defaultdict(list)
-    for f in files:
-        target, variant = f.parts[-4], f.parts[-3]
-        mode = "int." if target.startswith("int") else "ext."
-        cells[(mode, variant)].append(json.loads(f.read_text())["return_mean"])
+    for mode, variant, result in run_results(d):
+        cells[(mode, variant)].append(result["return_mean"])
     return cells
 
 
