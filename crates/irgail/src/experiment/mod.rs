@@ -97,6 +97,11 @@ pub struct ExperimentArgs {
     /// Print every job's state (done, failed, started, pending) and stop.
     #[arg(long)]
     pub status: bool,
+    /// Continue the experiment in `--out` as its experiment.json records it (robots, budget,
+    /// settings, methods, seeds), whatever the defaults are now; only the options of how it
+    /// runs (`--jobs`, `--quiet`, `--executor`, ...) apply.
+    #[arg(long, requires = "out", conflicts_with_all = ["robot", "obs", "budget", "seeds", "sets", "protocol", "targets", "target_draw", "variants"])]
+    pub resume: bool,
     /// Run up to N ready jobs at once, each in its own process (local executor).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub jobs: u64,
@@ -138,6 +143,7 @@ impl Default for ExperimentArgs {
             plan: false,
             job: None,
             status: false,
+            resume: false,
             jobs: 2,
             executor: executor::Executor::Local,
             dry_run: false,
@@ -360,6 +366,13 @@ fn write_json(path: &Path, v: &impl Serialize) -> Result<()> {
 /// a superset of the folder's) and more seeds: every finished job is kept, the new ones run,
 /// and the table is rebuilt. Without `--variants` the folder's methods are resumed.
 pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
+    if args.resume {
+        let out = args
+            .out
+            .clone()
+            .context("--resume needs --out (the experiment folder)")?;
+        return Ok((out.clone(), load_setup(&out)?));
+    }
     let out = args.out.clone().unwrap_or_else(|| default_out(args));
     let mut s = setup(args)?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
@@ -382,7 +395,7 @@ pub fn prepare(args: &ExperimentArgs) -> Result<(PathBuf, Setup)> {
             && s.settings.same_choice(&saved.settings);
         if !same_but_size {
             bail!(
-                "{} holds a different experiment ({} {} budget {} with {} seeds, protocol {}, --set {:?}; differs in: {}); use another --out or the same options",
+                "{} holds a different experiment ({} {} budget {} with {} seeds, protocol {}, --set {:?}; differs in: {}); use another --out, the same options, or --resume to continue it as recorded",
                 out.display(),
                 saved.family,
                 saved.obs,
@@ -492,12 +505,12 @@ fn differing_fields(a: &Setup, b: &Setup) -> Vec<String> {
         .collect()
 }
 
-/// The setup of an existing experiment folder (for `--job`, `--status`).
+/// The setup of an existing experiment folder (for `--job`, `--status`, `--resume`).
 pub fn load_setup(out: &Path) -> Result<Setup> {
     let path = out.join("experiment.json");
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
-            "{} not found: --job and --status need an experiment folder made by `irgail experiment` (or --plan)",
+            "{} not found: --job, --status and --resume need an experiment folder made by `irgail experiment` (or --plan)",
             path.display()
         )
     })?;
@@ -968,6 +981,82 @@ mod tests {
         let e = prepare(&args(&["repr.align_robots=false"])).unwrap_err();
         assert!(e.to_string().contains("settings.repr"), "{e}");
         let _ = std::fs::remove_dir_all(&out);
+    }
+
+    /// `--resume` continues a folder as its experiment.json records it, whatever the options'
+    /// defaults are now (here a folder made with a `--set` line and with a default that has
+    /// since changed), and leaves the record as it was; without a folder it names the file.
+    #[test]
+    fn resume_continues_a_folder_as_recorded() {
+        let (out, args) = idp_folder("resume");
+        let (_, made) = prepare(&args(&["repr.prune_snr=0.2"])).unwrap();
+        let path = out.join("experiment.json");
+        let mut old: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        old["plan"]["eval_episodes"] = serde_json::json!(10);
+        std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+        let resume = ExperimentArgs {
+            out: Some(out.clone()),
+            resume: true,
+            targets: None,
+            ..ExperimentArgs::default()
+        };
+        let plain = ExperimentArgs {
+            resume: false,
+            ..resume.clone()
+        };
+        let e = prepare(&plain).unwrap_err().to_string();
+        assert!(e.contains("--resume to continue it"), "{e}");
+        let (dir, s) = prepare(&resume).unwrap();
+        assert_eq!(dir, out);
+        let mut expected = made.clone();
+        expected.plan.eval_episodes = 10;
+        assert!(s == expected, "the folder's own setup");
+        assert_eq!(s.family, Family::InvertedDoublePendulum);
+        assert_eq!(s.sets, vec!["repr.prune_snr=0.2".to_string()]);
+        let kept: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(kept, old, "experiment.json unchanged");
+        let missing = ExperimentArgs {
+            out: Some(out.join("none")),
+            ..resume.clone()
+        };
+        let e = format!("{:#}", prepare(&missing).unwrap_err());
+        assert!(e.contains("none/experiment.json not found"), "{e}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    /// `--resume` needs `--out` and takes none of the options that define an experiment.
+    #[test]
+    fn resume_refuses_the_options_that_define_an_experiment() {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            a: ExperimentArgs,
+        }
+        let ok = Cli::try_parse_from(["x", "--out", "d", "--resume", "--jobs", "2", "--quiet"]);
+        assert!(ok.unwrap().a.resume);
+        let defining: [&[&str]; 9] = [
+            &["--robot", "hopper"],
+            &["--obs", "angle"],
+            &["--budget", "small"],
+            &["--seeds", "5"],
+            &["--set", "repr.prune_snr=0.2"],
+            &["--protocol", "paper"],
+            &["--targets", "int:pole_length=1"],
+            &["--target-draw", "1"],
+            &["--variants", "gail"],
+        ];
+        for extra in defining {
+            let mut argv = vec!["x", "--out", "d", "--resume"];
+            argv.extend(extra);
+            assert!(Cli::try_parse_from(argv).is_err(), "{extra:?}");
+        }
+        assert!(
+            Cli::try_parse_from(["x", "--resume"]).is_err(),
+            "needs --out"
+        );
     }
 
     /// The budgets evaluate on 100 episodes since 2026-12-21: a folder made with 10 is refused
