@@ -5,8 +5,8 @@ paired (over the runs matched by draw, target and seed), and how many matched ru
 lowers or leaves equal. The statistic of docs/results.md's non-inferiority rules.
 
     scripts/ab_returns.py VARIANT A_DIR [A_DIR ...] -- B_DIR [B_DIR ...]
-    # e.g. irgail docs/results/ab/idp_d8_h200_imit600k docs/results/ab/idp_d9_h200_imit600k \\
-    #        -- docs/results/ab/idp_d8_prune02 docs/results/ab/idp_d9_prune02
+    # e.g. irgail docs/results/ab/idp_d8_avx512 docs/results/ab/idp_d9_avx512 \\
+    #        -- docs/results/ab/idp_d8_prune02_avx512 docs/results/ab/idp_d9_prune02_avx512
 
 The i-th A folder is matched with the i-th B folder (the same targets); a run is matched by
 its target and seed.
@@ -16,13 +16,16 @@ import statistics
 import sys
 from pathlib import Path
 
+import matched_returns
+
 
 def runs(d, variant):
-    """{(target, seed): return_mean} of `variant`'s runs in folder or compact copy `d`."""
-    out = {}
-    for sub in ("runs", "curves"):
-        for f in sorted(Path(d).glob(f"{sub}/*/{variant}/seed_*/result.json")):
-            out[(f.parts[-4], f.parts[-2])] = json.loads(f.read_text())["return_mean"]
+    """{(mode_target, seed): return_mean} of `variant`'s runs in folder or compact copy `d`."""
+    out = {
+        (f"{mode}_{t}", f"seed_{s}"): json.loads((run / "result.json").read_text())["return_mean"]
+        for (mode, t, v, s), run in matched_returns.runs(Path(d)).items()
+        if v == variant
+    }
     if not out:
         sys.exit(f"{d}: no runs of {variant}")
     return out

@@ -1,31 +1,55 @@
 #!/usr/bin/env python3
-"""Normalised cells from any reference.json and run folders (live or compact), for folders without
-results.json: per mode and normalisation (per target: the target's expert; pooled: the demonstrations),
-mean ± std (population, as `irgail table`) over seeds × targets, and each target's mean over seeds.
+"""Normalised cells for run folders without results.json (live or compact), scored with a given
+reference.json: per mode and normalisation (per target: the target's own expert; pooled: the
+experts' demonstrations), mean ± std (population, as `irgail table`) over seeds × targets, and
+each target's mean over seeds.
 
-    scripts/norm_cells.py docs/results/ab/idp_d0_h200/reference.json \
+    scripts/norm_cells.py docs/results/ab/idp_d0_h200/reference.json \\
         gail=docs/results/ab/idp_d0_avx512:gail irgailB=docs/results/ab/idp_d0_prune02_avx512:irgail
 """
-import json, statistics, sys
+import json
+import statistics
+import sys
 from pathlib import Path
-ref = json.load(open(sys.argv[1]))
-def norm(mode, t, r, per_target):
-    rnd = ref[f"random_{mode}"][t]
-    top = ref[f"target_expert_{mode}"][t] if per_target else ref["expert_return"]
+
+from matched_returns import runs
+
+MODES = {"int": "interpolation", "ext": "extrapolation"}
+
+
+def score(ref, mode, t, r, per_target):
+    """(R − R_random) / (R_ref − R_random), as `Reference::normalize[_target]`."""
+    rnd = ref[f"random_{MODES[mode]}"][t]
+    top = ref[f"target_expert_{MODES[mode]}"][t] if per_target else ref["expert_return"]
     return (r - rnd) / (top - rnd)
-rows = {}
-for a in sys.argv[2:]:
-    label, rest = a.split("=", 1); d, v = rest.rsplit(":", 1)
-    for mode, key in (("interpolation", "int"), ("extrapolation", "ext")):
-        vals = {}
-        for sub in ("runs", "curves"):
-            for f in Path(d).glob(f"{sub}/{key}_*/{v}/seed_*/result.json"):
-                t = int(f.parts[-4].split("_")[1]); vals.setdefault(t, []).append(json.loads(f.read_text())["return_mean"])
-        for pt in (True, False):
-            xs = [norm(mode, t, r, pt) for t in vals for r in vals[t]]
-            cell = f"{statistics.mean(xs):.3f} ± {statistics.pstdev(xs):.2f} (n={len(xs)})"
-            per = " ".join(f"{statistics.mean(norm(mode,t,r,pt) for r in vals[t]):.2f}" for t in sorted(vals))
-            rows.setdefault((key, pt), []).append((label, cell, per))
-for (key, pt), rs in rows.items():
-    print(f"{key} {'per-target' if pt else 'pooled'}:")
-    for label, cell, per in rs: print(f"   {label:10s} {cell}   targets: {per}")
+
+
+def main(argv):
+    if len(argv) < 2 or any("=" not in a or ":" not in a for a in argv[1:]):
+        sys.exit(__doc__)
+    ref = json.loads(Path(argv[0]).read_text())
+    arms = []
+    for a in argv[1:]:
+        label, rest = a.split("=", 1)
+        folder, variant = rest.rsplit(":", 1)
+        returns = {}
+        for (mode, t, v, _), run in runs(Path(folder)).items():
+            if v == variant:
+                r = json.loads((run / "result.json").read_text())["return_mean"]
+                returns.setdefault((mode, t), []).append(r)
+        if not returns:
+            sys.exit(f"{folder}: no runs of {variant}")
+        arms.append((label, returns))
+    for mode in MODES:
+        for per_target in (True, False):
+            print(f"{mode} {'per-target' if per_target else 'pooled'}:")
+            for label, returns in arms:
+                by_t = {t: [score(ref, mode, t, r, per_target) for r in rs]
+                        for (m, t), rs in sorted(returns.items()) if m == mode}
+                xs = [x for v in by_t.values() for x in v]
+                per = " ".join(f"{statistics.fmean(v):.2f}" for v in by_t.values())
+                print(f"   {label:10s} {statistics.fmean(xs):.3f} ± {statistics.pstdev(xs):.2f} (n={len(xs)})   targets: {per}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
