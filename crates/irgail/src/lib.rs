@@ -17,6 +17,7 @@ pub mod overrides;
 pub mod plot;
 pub mod progress;
 pub mod replay;
+pub mod repr_tries;
 pub mod table;
 pub mod train_expert;
 pub mod train_repr;

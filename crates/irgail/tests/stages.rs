@@ -104,6 +104,78 @@ fn expert_collect_representation_and_imitation_return_what_they_wrote() {
     );
     assert!(rep.holdout_transitions > 0 && rep.rec_state.is_finite());
 
+    // Three tries of the representation: try 0 is the single-seed one, each try's record is its
+    // own selection report, the chosen try is `choose`'s and its files are the directory's.
+    use irgail::repr_tries;
+    let tries_args = TrainReprArgs {
+        data: root.join("data"),
+        out: root.join("repr_tries"),
+        sets: vec!["steps=40".into()],
+        seed: 1,
+        checkpoint_every: 20,
+        quiet: true,
+    };
+    let t = repr_tries::train(&tries_args, 3)
+        .unwrap()
+        .expect("three tries");
+    assert_eq!(
+        t.tries.iter().map(|x| x.seed).collect::<Vec<_>>(),
+        [1, 1001, 2001]
+    );
+    let json = |p: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    for (k, x) in t.tries.iter().enumerate() {
+        let sel = json(root.join(format!("repr_tries/try_{k}/selection.json")));
+        assert_eq!(
+            sel["r2_c_from_mean_z_state"].as_f64(),
+            Some(x.r2_c_from_mean_z_state)
+        );
+        assert_eq!(
+            sel["r2_c_from_mean_z_action"].as_f64(),
+            Some(x.r2_c_from_mean_z_action)
+        );
+        let rec = sel["rec_state"].as_f64().unwrap() + sel["rec_action"].as_f64().unwrap();
+        assert_eq!(rec, x.reconstruction);
+        // The selection probes are not the reported ones.
+        let inv = json(root.join(format!("repr_tries/try_{k}/invariance.json")));
+        assert_ne!(sel["r2_c_from_mean_z_state"], inv["r2_c_from_mean_z_state"]);
+    }
+    assert_eq!(t.chosen, repr_tries::choose(&t.tries));
+    let chosen = root.join(format!("repr_tries/try_{}", t.chosen));
+    for f in [
+        "repr.safetensors",
+        "repr.json",
+        "losses.csv",
+        "invariance.json",
+    ] {
+        assert_eq!(
+            std::fs::read(root.join("repr_tries").join(f)).unwrap(),
+            std::fs::read(chosen.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert_eq!(
+        std::fs::read(root.join("repr_tries/try_0/repr.safetensors")).unwrap(),
+        std::fs::read(root.join("repr/repr.safetensors")).unwrap(),
+        "try 0 is the single-seed representation"
+    );
+    let on_disk: repr_tries::Tries =
+        serde_json::from_value(json(root.join("repr_tries/tries.json"))).unwrap();
+    assert_eq!(on_disk, t);
+    // Finished tries are found, not retrained.
+    let stamp = |k: usize| {
+        std::fs::metadata(root.join(format!("repr_tries/try_{k}/repr.safetensors")))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
+    let before: Vec<_> = (0..3).map(stamp).collect();
+    assert_eq!(repr_tries::train(&tries_args, 3).unwrap(), Some(t));
+    assert_eq!((0..3).map(stamp).collect::<Vec<_>>(), before);
+    assert!(repr_tries::train(&tries_args, 0).is_err());
+    assert!(repr_tries::train(&tries_args, 9).is_err());
+
     let args = ImitateArgs {
         method: Method::Irgail,
         robot: robot("pole_length=1.75,gear=1"),

@@ -5,7 +5,7 @@ use super::{
     expert, reference, reference_dir, repr_dir, repr_sets, run_args, run_dir, Mode, Setup, Variant,
 };
 use crate::collect::{self, CollectArgs};
-use crate::train_repr::{self, TrainReprArgs};
+use crate::train_repr::TrainReprArgs;
 use anyhow::Result;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -205,7 +205,8 @@ pub fn jobs(out: &Path, s: &Setup) -> Vec<Job> {
                 vec![dir.clone()],
                 vec!["collect".into()],
                 0,
-                // written last by `train_repr::train`, after repr.json
+                // written last by `train_repr::train` (by `repr_tries::train` with
+                // `repr.tries` > 1, after the chosen try's files and tries.json)
                 dir.join("invariance.json"),
             );
         }
@@ -329,14 +330,17 @@ pub fn run_job(
                 overall.suspend(|| eprintln!("{w}"));
             }
         }),
-        Work::Repr(name, seed) => train_repr::train(&TrainReprArgs {
-            data: out.join("data"),
-            out: repr_dir(out, name, *seed),
-            sets: repr_sets(s, name),
-            seed: *seed,
-            checkpoint_every: 500,
-            quiet,
-        })
+        Work::Repr(name, seed) => crate::repr_tries::train(
+            &TrainReprArgs {
+                data: out.join("data"),
+                out: repr_dir(out, name, *seed),
+                sets: repr_sets(s, name),
+                seed: *seed,
+                checkpoint_every: 500,
+                quiet,
+            },
+            s.settings.repr_choice.tries,
+        )
         .map(|_| ()),
         Work::Reference => reference(out, s).map(|_| ()),
         Work::Imitate(mode, t, v, seed) => {

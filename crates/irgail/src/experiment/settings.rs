@@ -2,7 +2,8 @@
 //! representation's random robots come from, the representation's and the discriminator's
 //! settings, PPO overrides; and the targets named with `--targets`.
 //!
-//! `--set` takes `data.FIELD=V` ([`DataSettings`]), `repr.FIELD=V` (`irgail train-repr --set`),
+//! `--set` takes `data.FIELD=V` ([`DataSettings`]), `repr.FIELD=V` (`irgail train-repr --set`;
+//! `repr.tries=K` is [`ReprTrySettings`]),
 //! `disc.FIELD=V` (`irgail imitate --disc`), `imitate.FIELD=V` ([`ImitateSettings`]),
 //! `expert.FIELD=V` ([`ExpertSettings`]), `plan.FIELD=V` (the budget's numbers, `budget::Plan`),
 //! and
@@ -236,6 +237,22 @@ impl Default for ExpertSettings {
 /// The most tries an expert may take (each is a full expert's training).
 pub const MAX_EXPERT_TRIES: usize = 8;
 
+/// How each representation is chosen, beyond its own settings (`--set repr.tries=K`; the other
+/// `repr.` lines configure the trainer).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReprTrySettings {
+    /// Seeds per representation; the one whose mean codes carry the least c on the held-out
+    /// rows is kept (`crate::repr_tries`). 1: one seed, as the paper.
+    pub tries: usize,
+}
+
+impl Default for ReprTrySettings {
+    fn default() -> Self {
+        Self { tries: 1 }
+    }
+}
+
 /// The settings of one experiment, split by what they configure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -255,6 +272,9 @@ pub struct Settings {
     /// How experts are trained (missing in experiments from before it: one try).
     #[serde(default)]
     pub expert: ExpertSettings,
+    /// How representations are chosen (missing in experiments from before it: one try).
+    #[serde(default)]
+    pub repr_choice: ReprTrySettings,
     /// `plan.FIELD=V` lines: the budget's numbers overridden (`budget::Plan`'s fields; checked
     /// against the plan by `experiment::setup`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -266,6 +286,7 @@ impl Settings {
     pub fn new(protocol: Protocol, family: Family, sets: &[String]) -> Result<Self> {
         let (mut data, mut repr, mut disc, mut ppo) = (vec![], vec![], vec![], vec![]);
         let (mut imitate, mut expert, mut plan) = (vec![], vec![], vec![]);
+        let mut repr_choice = vec![];
         for s in protocol.sets(family).iter().chain(sets) {
             let (key, value) = s.split_once('=').with_context(|| {
                 format!("--set {s}: expected [data.|repr.|disc.|ppo.]field=value")
@@ -273,6 +294,7 @@ impl Settings {
             let line = |field: &str| format!("{field}={value}");
             match key.split_once('.') {
                 Some(("data", f)) => data.push(line(f)),
+                Some(("repr", "tries")) => repr_choice.push(line("tries")),
                 Some(("repr", f)) => repr.push(line(f)),
                 Some(("disc", f)) => disc.push(line(f)),
                 Some(("ppo", f)) => ppo.push(line(f)),
@@ -302,6 +324,19 @@ impl Settings {
             bail!(
                 "--set expert.tries={}: must be 1 to {MAX_EXPERT_TRIES} (PPO seeds per expert)",
                 expert.tries
+            );
+        }
+        let repr_choice = crate::overrides::apply(
+            &ReprTrySettings::default(),
+            &repr_choice,
+            "--set repr.",
+            "representation choice",
+        )?;
+        let max = crate::repr_tries::MAX_TRIES;
+        if !(1..=max).contains(&repr_choice.tries) {
+            bail!(
+                "--set repr.tries={}: must be 1 to {max} (seeds per representation)",
+                repr_choice.tries
             );
         }
         let max = crate::imitation_tries::MAX_TRIES;
@@ -343,6 +378,7 @@ impl Settings {
             ppo,
             imitate,
             expert,
+            repr_choice,
             plan,
         })
     }
@@ -365,6 +401,7 @@ impl Settings {
         self.data == other.data
             && self.imitate == other.imitate
             && self.expert == other.expert
+            && self.repr_choice == other.repr_choice
             && repr(self).is_some_and(|c| Some(c) == repr(other))
             && disc(self).is_some_and(|c| Some(c) == disc(other))
             && ppo(self).is_some_and(|c| Some(c) == ppo(other))
@@ -608,6 +645,33 @@ mod tests {
         .unwrap();
         let cfg = crate::train_repr::config(&off.repr).unwrap();
         assert!(!cfg.align_robots && cfg.prune_snr == 0.0);
+    }
+
+    #[test]
+    fn repr_tries_choose_the_representation_and_stay_out_of_the_trainers_lines() {
+        let plain = Settings::new(Protocol::Ours, Family::InvertedDoublePendulum, &[]).unwrap();
+        assert_eq!(plain.repr_choice.tries, 1);
+        let s = Settings::new(
+            Protocol::Ours,
+            Family::InvertedDoublePendulum,
+            &["repr.tries=3".into()],
+        )
+        .unwrap();
+        assert_eq!(s.repr_choice.tries, 3);
+        // The trainer's lines are the protocol's alone: `tries` is not a trainer setting.
+        assert_eq!(s.repr, plain.repr);
+        assert!(!s.same_choice(&plain) && !plain.same_choice(&s));
+        for bad in ["repr.tries=0", "repr.tries=9"] {
+            let e = Settings::new(Protocol::Ours, Family::InvertedPendulum, &[bad.into()])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("repr.tries") && e.contains("1 to 8"), "{e}");
+        }
+        // An experiment.json from before the setting reads as one try.
+        let mut v = serde_json::to_value(&plain).unwrap();
+        v.as_object_mut().unwrap().remove("repr_choice");
+        let old: Settings = serde_json::from_value(v).unwrap();
+        assert_eq!(old, plain);
     }
 
     #[test]
