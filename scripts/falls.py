@@ -11,22 +11,21 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
+from matched_returns import runs
+
 EARLY = 935.0
 FULL = 9000.0
 
 
 def run_results(d):
     """(mode, variant, result.json) of every run of experiment folder or compact copy `d`."""
-    # experiment folders keep runs under runs/, compact copies under curves/
-    files = sorted(Path(d).glob("runs/*/*/seed_*/result.json")) + sorted(
-        Path(d).glob("curves/*/*/seed_*/result.json")
-    )
-    if not files:
+    found = runs(Path(d))
+    if not found:
         sys.exit(f"{d}: no runs/*/*/seed_*/result.json or curves/*/*/seed_*/result.json")
-    for f in files:
-        target, variant = f.parts[-4], f.parts[-3]
-        mode = "int." if target.startswith("int") else "ext."
-        yield mode, variant, json.loads(f.read_text())
+    for (mode, _t, variant, _seed), run in sorted(found.items()):
+        yield ("int." if mode == "int" else "ext."), variant, json.loads(
+            (run / "result.json").read_text()
+        )
 
 
 def main(dirs):
