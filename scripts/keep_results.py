@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Copies an experiment's compact results into the repository (no policies, no datasets):
 experiment.json, reference.json, results.json, table.md, each representation's
-invariance.json (as invariance/<name>_seed_<s>.json), each expert's tries.json (as
+invariance.json (as invariance/<name>_seed_<s>.json; where it took several seeds also its
+tries.json and each try's invariance.json and selection.json beside it), each expert's tries.json (as
 tries/<experts|references>_<name>.json, where experts took several seeds) and each run's result.json
 (and tries.json, where the run took several imitation seeds) and a
 downsampled progress.csv (every K-th row and the last; as curves/<mode>_<t>/<variant>/seed_<s>.csv).
@@ -34,6 +35,14 @@ def main():
         out = a.dest / "invariance" / f"{name}_{seed}.json"
         out.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(inv, out)
+        # a representation of several seeds: every try's record, and each try's two reports
+        if (inv.parent / "tries.json").exists():
+            shutil.copy(inv.parent / "tries.json", out.with_name(f"{name}_{seed}_tries.json"))
+            for t in sorted(inv.parent.glob("try_*/invariance.json")):
+                for rep in ["invariance.json", "selection.json"]:
+                    if (t.parent / rep).exists():
+                        dest = out.with_name(f"{name}_{seed}_{t.parent.name}_{rep}")
+                        shutil.copy(t.parent / rep, dest)
     for res in sorted(a.src.glob("runs/*/*/seed_*/result.json")):
         rel = res.parent.relative_to(a.src / "runs")
         out = a.dest / "curves" / rel
