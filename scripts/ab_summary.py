@@ -33,7 +33,12 @@ def main(dirs):
             continue
         r = json.loads(res.read_text())
         inv = [json.loads(p.read_text()) for p in sorted(d.glob("repr/full/seed_*/invariance.json"))]
-        inv += [json.loads(p.read_text()) for p in sorted(d.glob("invariance/full_seed_*.json"))]
+        # the chosen representations only, not a several-seed one's tries (full_seed_1_try_0_…)
+        inv += [
+            json.loads(p.read_text())
+            for p in sorted(d.glob("invariance/full_seed_*.json"))
+            if p.stem.removeprefix("full_seed_").isdigit()
+        ]
         def inv_mean(k):
             return statistics.fmean(i[k] for i in inv) if inv else float("nan")
         variants = []
