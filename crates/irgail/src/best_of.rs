@@ -7,7 +7,7 @@
 //! recording every try. Selecting by the true reward on the expert's own robot is what a
 //! researcher does by hand; it changes the experts, not the method.
 use crate::train_expert::{self, TrainExpertArgs};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -15,10 +15,7 @@ use std::path::Path;
 /// expert's reported return is not the maximum of the same noisy numbers).
 pub const SELECTION_SEED: u64 = 2_000_000;
 
-/// The seed of try `k` of an expert whose own seed is `seed`.
-pub fn try_seed(seed: u64, k: usize) -> u64 {
-    seed + 1000 * k as u64
-}
+pub use crate::tries::try_seed;
 
 /// One try's record in `tries.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,23 +88,12 @@ pub fn train(
             best
         }
     });
-    let from = args.out.join(format!("try_{chosen}"));
-    let copy = |f: &str| -> Result<()> {
-        let bytes = std::fs::read(from.join(f))
-            .with_context(|| format!("cannot read {}", from.join(f).display()))?;
-        irgail_learn::checkpoint::write_atomic(&args.out.join(f), &bytes)?;
-        Ok(())
-    };
-    COPIED.into_iter().try_for_each(copy)?;
     let t = Tries {
         tries: record,
         chosen,
         episodes,
     };
-    irgail_learn::checkpoint::write_atomic(
-        &args.out.join("tries.json"),
-        serde_json::to_string_pretty(&t)?.as_bytes(),
-    )?;
-    copy("policy.json")?;
+    let from = args.out.join(format!("try_{chosen}"));
+    crate::tries::keep_chosen(&from, &args.out, &COPIED, &t, "policy.json")?;
     Ok(Some(t))
 }

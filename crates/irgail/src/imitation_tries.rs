@@ -22,13 +22,7 @@ use std::path::Path;
 /// Logged iterations at the end of a try whose discriminator accuracy is averaged.
 pub const SCORE_ITERATIONS: usize = 10;
 
-/// The most tries an imitation run may take.
-pub const MAX_TRIES: usize = 8;
-
-/// The seed of try `k` of a run whose own seed is `seed`.
-pub fn try_seed(seed: u64, k: usize) -> u64 {
-    seed + 1000 * k as u64
-}
+pub use crate::tries::{try_seed, MAX_TRIES};
 
 /// One try's record in `tries.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -207,13 +201,5 @@ mod tests {
             .to_string();
         assert!(e.contains("no column disc_expert_accuracy"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    fn try_seeds_step_by_a_thousand_from_the_run_seed() {
-        assert_eq!(
-            (0..3).map(|k| try_seed(4, k)).collect::<Vec<_>>(),
-            [4, 1004, 2004]
-        );
     }
 }

@@ -21,6 +21,7 @@ pub mod repr_tries;
 pub mod table;
 pub mod train_expert;
 pub mod train_repr;
+pub mod tries;
 
 use anyhow::Result;
 use irgail_robots::{Family, ObsMode, RobotConfig};

@@ -21,8 +21,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// The most tries a representation may take.
-pub const MAX_TRIES: usize = 8;
+pub use crate::tries::{try_seed, MAX_TRIES};
 
 /// Added to a try's seed for the probes of its selection report (apart from the reported
 /// report's `seed + 17`).
@@ -31,11 +30,6 @@ pub const SELECTION_SEED: u64 = 3_000_000;
 /// A try is eligible when its reconstruction error (state + action) is at most this fraction
 /// above the best try's: issue 12's "reconstruction no worse than 10 %".
 pub const REC_TOLERANCE: f64 = 0.10;
-
-/// The seed of try `k` of a representation whose own seed is `seed`.
-pub fn try_seed(seed: u64, k: usize) -> u64 {
-    seed + 1000 * k as u64
-}
 
 /// One try's record in `tries.json` (the numbers of its selection report).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -156,23 +150,12 @@ pub fn train(args: &TrainReprArgs, tries: usize) -> Result<Option<Tries>> {
         record.push(read_try(&a.out, a.seed)?);
     }
     let chosen = choose(&record);
-    let from = args.out.join(format!("try_{chosen}"));
-    let copy = |f: &str| -> Result<()> {
-        let bytes = std::fs::read(from.join(f))
-            .with_context(|| format!("cannot read {}", from.join(f).display()))?;
-        irgail_learn::checkpoint::write_atomic(&args.out.join(f), &bytes)?;
-        Ok(())
-    };
-    COPIED.into_iter().try_for_each(copy)?;
     let t = Tries {
         tries: record,
         chosen,
     };
-    irgail_learn::checkpoint::write_atomic(
-        &args.out.join("tries.json"),
-        serde_json::to_string_pretty(&t)?.as_bytes(),
-    )?;
-    copy("invariance.json")?;
+    let from = args.out.join(format!("try_{chosen}"));
+    crate::tries::keep_chosen(&from, &args.out, &COPIED, &t, "invariance.json")?;
     Ok(Some(t))
 }
 
@@ -208,13 +191,5 @@ mod tests {
         // A NaN score is never chosen, and does not set the reconstruction bar.
         assert_eq!(choose(&[t(f64::NAN, 0.0, 0.1), t(0.4, 0.0, 1.0)]), 1);
         assert_eq!(choose(&[t(f64::NAN, 0.0, 1.0)]), 0);
-    }
-
-    #[test]
-    fn try_zero_is_the_representations_own_seed() {
-        assert_eq!(
-            (0..3).map(|k| try_seed(2, k)).collect::<Vec<_>>(),
-            vec![2, 1002, 2002]
-        );
     }
 }
