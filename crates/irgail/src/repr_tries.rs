@@ -2,10 +2,13 @@
 //! without the imitation runs**: by how much of c a probe still reads from its mean codes on the
 //! held-out rows of the representation data.
 //!
-//! Why: on IDPend one representation seed of three carried c in every AVX2 folder measured
-//! (R²(c | μ_s) 0.20 on average against 0.11–0.12 for the others, every miss of issue 12's
-//! 0.2 goal; docs/results.md, "Seed 1's representation carries c"), and how much c a code
-//! carries is visible from the representation data alone.
+//! Why: on IDPend one representation seed of three carried c on 9 of 10 AVX2 draws (R²(c |
+//! μ_s) 0.20 on average against 0.11–0.12 for the others over the first nine, every miss of
+//! issue 12's 0.2 goal; docs/results.md, "Seed 1's representation carries c"), and how much c
+//! a code carries is visible from the representation data alone. Measured with two tries on
+//! IDPend's held-out draws 1–5 it moved the misses between draws without reducing them
+//! (docs/results.md, "The more invariant of two representation seeds"): an option, not a
+//! default.
 //!
 //! Each try trains in `DIR/try_K` with seed `seed + 1000 K` (try 0 is the single-seed
 //! representation, so one try is the representation itself, in `DIR`). Each finished try is

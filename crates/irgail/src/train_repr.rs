@@ -137,24 +137,17 @@ pub fn run(args: &TrainReprArgs) -> Result<()> {
 /// Trains (or resumes) the representation of `args`; returns its invariance report (also
 /// written to `invariance.json`, last: the stage's completion marker).
 pub fn train(args: &TrainReprArgs) -> Result<InvarianceReport> {
-    Ok(train_inner(args, None)?.0)
+    train_inner(args, None)
 }
 
 /// [`train`], and a second held-out report whose probes use `selection_seed` (their own
 /// fit/test halves and initialisations), written to `selection.json` before `invariance.json`:
 /// what `crate::repr_tries` chooses by, so the reported R² is not the one it minimised.
-pub fn train_with_selection(
-    args: &TrainReprArgs,
-    selection_seed: u64,
-) -> Result<(InvarianceReport, InvarianceReport)> {
-    let (rep, sel) = train_inner(args, Some(selection_seed))?;
-    Ok((rep, sel.expect("asked for")))
+pub fn train_with_selection(args: &TrainReprArgs, selection_seed: u64) -> Result<InvarianceReport> {
+    train_inner(args, Some(selection_seed))
 }
 
-fn train_inner(
-    args: &TrainReprArgs,
-    selection_seed: Option<u64>,
-) -> Result<(InvarianceReport, Option<InvarianceReport>)> {
+fn train_inner(args: &TrainReprArgs, selection_seed: Option<u64>) -> Result<InvarianceReport> {
     let cfg = config(&args.sets)?;
     let path = args.data.join("repr.safetensors");
     let (data, header) = dataset::load(&path)?;
@@ -264,20 +257,12 @@ fn train_inner(
         None
     };
     save(&tr, "repr")?;
-    let selection = match selection_seed {
-        None => None,
-        Some(seed) => {
-            let sel = report(&tr, seed)?;
-            let text = serde_json::to_string_pretty(&sel)?;
-            irgail_learn::checkpoint::write_atomic(
-                &args.out.join("selection.json"),
-                text.as_bytes(),
-            )?;
-            Some(sel)
-        }
-    };
+    if let Some(seed) = selection_seed {
+        let text = serde_json::to_string_pretty(&report(&tr, seed)?)?;
+        irgail_learn::checkpoint::write_atomic(&args.out.join("selection.json"), text.as_bytes())?;
+    }
     let rep = report(&tr, args.seed + 17)?;
     let text = serde_json::to_string_pretty(&rep)?;
     irgail_learn::checkpoint::write_atomic(&args.out.join("invariance.json"), text.as_bytes())?;
-    Ok((rep, selection))
+    Ok(rep)
 }

@@ -235,7 +235,16 @@ impl Default for ExpertSettings {
 }
 
 /// The most tries an expert may take (each is a full expert's training).
-pub const MAX_EXPERT_TRIES: usize = 8;
+pub const MAX_EXPERT_TRIES: usize = crate::tries::MAX_TRIES;
+
+/// `--set FIELD=n` of a several-seed stage: 1 to [`crate::tries::MAX_TRIES`] tries.
+fn check_tries(field: &str, n: usize, what: &str) -> Result<()> {
+    let max = crate::tries::MAX_TRIES;
+    if !(1..=max).contains(&n) {
+        bail!("--set {field}={n}: must be 1 to {max} ({what})");
+    }
+    Ok(())
+}
 
 /// How each representation is chosen, beyond its own settings (`--set repr.tries=K`; the other
 /// `repr.` lines configure the trainer).
@@ -320,32 +329,15 @@ impl Settings {
             "--set expert.",
             "expert",
         )?;
-        if !(1..=MAX_EXPERT_TRIES).contains(&expert.tries) {
-            bail!(
-                "--set expert.tries={}: must be 1 to {MAX_EXPERT_TRIES} (PPO seeds per expert)",
-                expert.tries
-            );
-        }
+        check_tries("expert.tries", expert.tries, "PPO seeds per expert")?;
         let repr_choice = crate::overrides::apply(
             &ReprTrySettings::default(),
             &repr_choice,
             "--set repr.",
             "representation choice",
         )?;
-        let max = crate::repr_tries::MAX_TRIES;
-        if !(1..=max).contains(&repr_choice.tries) {
-            bail!(
-                "--set repr.tries={}: must be 1 to {max} (seeds per representation)",
-                repr_choice.tries
-            );
-        }
-        let max = crate::imitation_tries::MAX_TRIES;
-        if !(1..=max).contains(&imitate.tries) {
-            bail!(
-                "--set imitate.tries={}: must be 1 to {max} (imitation seeds per run)",
-                imitate.tries
-            );
-        }
+        check_tries("repr.tries", repr_choice.tries, "seeds per representation")?;
+        check_tries("imitate.tries", imitate.tries, "imitation seeds per run")?;
         if imitate.latent_disc_updates > 1000 {
             bail!(
                 "--set imitate.latent_disc_updates={}: must be 0 (the disc. setting) to 1000",
