@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The exact A/B of more representation steps on a finished experiment SRC, in DEST: the same
+# experts, reference experts, data and reference.json (copied), GAIL's and TPIL's runs (copied:
+# they read no representation), and each representation's pre-pruning checkpoint (copied, its
+# data path DEST's and its step count STEPS), so that its job resumes training where SRC's
+# stopped. The trainer has no step schedule, so the resumed run is the STEPS-step run. Then
+# every IR-GAIL run is retrained, and the results.
+#
+#   scripts/repr_steps_ab.sh SRC DEST STEPS -- EXPERIMENT_ARGS...   (IRGAIL_BIN, JOBS: 2)
+#
+# EXPERIMENT_ARGS are SRC's own `irgail experiment` arguments without --out and --jobs.
+set -euo pipefail
+src=$1 dest=$2 steps=$3
+shift 3
+[ "${1:-}" = "--" ] && shift
+bin=${IRGAIL_BIN:-target/release/irgail}
+jobs=${JOBS:-2}
+[ -f "$src/results.json" ] || { echo "$src: no results.json (not a finished experiment)" >&2; exit 1; }
+mkdir -p "$dest/repr/full" "$dest/runs"
+for d in experts references data; do
+  [ -e "$dest/$d" ] || cp -r "$src/$d" "$dest/$d"
+done
+cp -n "$src/reference.json" "$dest/"
+for seed_dir in "$src"/repr/full/seed_*; do
+  s=$(basename "$seed_dir")
+  to="$dest/repr/full/$s"
+  if [ ! -e "$to/checkpoint.json" ]; then
+    mkdir -p "$to"
+    cp "$seed_dir"/checkpoint.safetensors "$seed_dir"/losses.csv "$to/"
+    python3 - "$seed_dir/checkpoint.json" "$to/checkpoint.json" "$dest/data/repr.safetensors" "$steps" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+assert m["trainer"]["step"] == m["trainer"]["cfg"]["steps"], "SRC's representation did not finish"
+assert m["trainer"]["step"] <= int(sys.argv[4]), "STEPS is below SRC's steps"
+m["run"]["data"] = sys.argv[3]
+m["trainer"]["cfg"]["steps"] = int(sys.argv[4])
+json.dump(m, open(sys.argv[2], "w"))
+PY
+  fi
+done
+for cell in "$src"/runs/*; do
+  c=$(basename "$cell")
+  for v in gail tpil; do
+    mkdir -p "$dest/runs/$c"
+    [ -e "$dest/runs/$c/$v" ] || cp -r "$cell/$v" "$dest/runs/$c/$v"
+  done
+done
+"$bin" experiment "$@" --set "repr.steps=$steps" --out "$dest" --jobs "$jobs" --quiet
