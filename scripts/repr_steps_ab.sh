@@ -42,7 +42,7 @@ for cell in "$src"/runs/*; do
   c=$(basename "$cell")
   for v in gail tpil; do
     mkdir -p "$dest/runs/$c"
-    [ -e "$dest/runs/$c/$v" ] || cp -r "$cell/$v" "$dest/runs/$c/$v"
+    [ -e "$dest/runs/$c/$v" ] || [ ! -e "$cell/$v" ] || cp -r "$cell/$v" "$dest/runs/$c/$v"
   done
 done
 "$bin" experiment "$@" --set "repr.steps=$steps" --out "$dest" --jobs "$jobs" --quiet

@@ -124,6 +124,13 @@ pub struct ReprConfig {
     /// checkpoint without it means): mean 0, spread 1.
     #[serde(default)]
     pub align_keep_pooled: bool,
+    /// KL warm-up (a labelled deviation, not in the paper or the authors' code): the KL terms'
+    /// weight rises linearly from λ3/W at the first step to λ3 at step W and stays there, the
+    /// usual remedy for code dimensions the prior switches off before the decoders can use them
+    /// (posterior collapse). 0 (the default, and what a checkpoint without it means): λ3 from
+    /// the first step.
+    #[serde(default)]
+    pub kl_warmup: usize,
 }
 
 fn yes() -> bool {
@@ -268,6 +275,7 @@ impl Default for ReprConfig {
             align_robots: false,
             align_scale: true,
             align_keep_pooled: false,
+            kl_warmup: 0,
         }
     }
 }
@@ -279,6 +287,16 @@ impl ReprConfig {
     /// The HSIC penalty's weight and kernel on the state (`true`) or action code, where it is on.
     pub fn hsic_on(&self, state: bool) -> Option<(f64, HsicKernel)> {
         (self.hsic > 0.0 && self.hsic_codes.covers(state)).then_some((self.hsic, self.hsic_kernel))
+    }
+
+    /// The KL terms' weight at training step `step` (0 for the first): λ3, or during the
+    /// warm-up λ3·(step + 1)/`kl_warmup`.
+    pub fn lambda_kl_at(&self, step: usize) -> f64 {
+        if step >= self.kl_warmup {
+            self.lambda_kl
+        } else {
+            self.lambda_kl * (step + 1) as f64 / self.kl_warmup as f64
+        }
     }
 
     /// These settings without those that act only after the last training step (the pruning,
@@ -336,6 +354,13 @@ impl ReprConfig {
                 "mine_ma_rate",
                 self.mine_ma_rate,
                 "must be in (0, 1]",
+            ));
+        }
+        if self.kl_warmup > self.steps {
+            return Err(LearnError::config(
+                "kl_warmup",
+                self.kl_warmup,
+                format!("must be at most steps ({})", self.steps),
             ));
         }
         if !(self.holdout_fraction > 0.0 && self.holdout_fraction < 0.5) {

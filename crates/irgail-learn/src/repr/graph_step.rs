@@ -88,7 +88,7 @@ impl ReprTrainer {
         let hsic_a = hsic(false, &g.mean)?;
         let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
         let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
-            + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl)?)?
+            + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl_at(self.step))?)?
                 + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?)?;
         let total = ((total + (&dynamics * cfg.lambda_dyn)?)?
             + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;

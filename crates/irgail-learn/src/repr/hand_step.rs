@@ -40,7 +40,7 @@ impl ReprTrainer {
             mine,
             adversary,
             hsic,
-            lambda_kl: cfg.lambda_kl,
+            lambda_kl: cfg.lambda_kl_at(self.step),
             lambda_mi: cfg.lambda_disent,
             mi_gradient: cfg.mi_gradient,
             on_means: cfg.mine_input == MineInput::Mean,

@@ -564,6 +564,53 @@ pub(crate) mod tests {
         }
     }
 
+    /// The KL warm-up: at the first step the KL terms weigh λ3/W, so the total loss of two
+    /// trainers that differ only in `kl_warmup` = W differs by (λ3/W − λ3)·(KL_s + KL_a), in the
+    /// hand step and in the graph step; from step W on the weight is λ3.
+    #[test]
+    fn kl_warmup_scales_the_kl_terms() {
+        let base = ReprConfig::default();
+        let warm = ReprConfig {
+            kl_warmup: 4,
+            ..base.clone()
+        };
+        let weights: Vec<f64> = (0..6).map(|t| warm.lambda_kl_at(t)).collect();
+        let l = base.lambda_kl;
+        let expect = [0.25 * l, 0.5 * l, 0.75 * l, l, l, l];
+        for (w, e) in weights.iter().zip(expect) {
+            assert!((w - e).abs() < 1e-15, "{weights:?}");
+        }
+        assert_eq!(base.lambda_kl_at(0), l);
+        let (data, info) = (robots(3), three_robots_info());
+        let new = |cfg: &ReprConfig| {
+            ReprTrainer::with_info(cfg.clone(), &data, &info, 4, &Device::Cpu).unwrap()
+        };
+        for by_hand in [true, false] {
+            let (mut a, mut b) = (new(&base), new(&warm));
+            let (la, lb) = if by_hand {
+                (a.hand_step().unwrap().0, b.hand_step().unwrap().0)
+            } else {
+                (a.graph_step().unwrap().0, b.graph_step().unwrap().0)
+            };
+            assert_eq!(la.kl_state, lb.kl_state);
+            assert_eq!(la.rec_state, lb.rec_state);
+            let want = (0.25 * l - l) * (la.kl_state + la.kl_action);
+            let got = lb.total - la.total;
+            assert!(
+                want < 0.0 && (got - want).abs() < 1e-4 * (1.0 + want.abs()),
+                "hand {by_hand}: {got} vs {want}"
+            );
+        }
+        let err = ReprConfig {
+            kl_warmup: 11,
+            steps: 10,
+            ..base
+        }
+        .validate()
+        .unwrap_err();
+        assert!(err.to_string().contains("kl_warmup"), "{err}");
+    }
+
     /// With `mine_rows = random` every MINE batch (the T steps' and the main step's rows) is
     /// drawn from the random-policy robots only; with `all` from every robot.
     #[test]
