@@ -15,12 +15,8 @@ shift 3
 [ "${1:-}" = "--" ] && shift
 bin=${IRGAIL_BIN:-target/release/irgail}
 jobs=${JOBS:-2}
-[ -f "$src/results.json" ] || { echo "$src: no results.json (not a finished experiment)" >&2; exit 1; }
-mkdir -p "$dest/repr/full" "$dest/runs"
-for d in experts references data; do
-  [ -e "$dest/$d" ] || cp -r "$src/$d" "$dest/$d"
-done
-cp -n "$src/reference.json" "$dest/"
+. "$(dirname "$0")/ab_inputs.sh"
+ab_copy_inputs "$src" "$dest"
 for seed_dir in "$src"/repr/full/seed_*; do
   s=$(basename "$seed_dir")
   to="$dest/repr/full/$s"
@@ -38,11 +34,5 @@ json.dump(m, open(sys.argv[2], "w"))
 PY
   fi
 done
-for cell in "$src"/runs/*; do
-  c=$(basename "$cell")
-  for v in gail tpil; do
-    mkdir -p "$dest/runs/$c"
-    [ -e "$dest/runs/$c/$v" ] || [ ! -e "$cell/$v" ] || cp -r "$cell/$v" "$dest/runs/$c/$v"
-  done
-done
+ab_copy_baselines "$src" "$dest"
 "$bin" experiment "$@" --set "repr.steps=$steps" --out "$dest" --jobs "$jobs" --quiet
