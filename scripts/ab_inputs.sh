@@ -3,6 +3,11 @@
 #
 #   ab_copy_inputs SRC DEST     experts, reference experts, data and reference.json
 #   ab_copy_baselines SRC DEST  GAIL's and TPIL's runs (they read no representation), where SRC has them
+#
+# Sets `bin` (IRGAIL_BIN, default target/release/irgail) and `jobs` (JOBS, default 2).
+
+bin=${IRGAIL_BIN:-target/release/irgail}
+jobs=${JOBS:-2}
 
 ab_copy_inputs() {
   local src=$1 dest=$2 d

@@ -13,8 +13,6 @@ set -euo pipefail
 src=$1 dest=$2 k=$3
 shift 3
 [ "${1:-}" = "--" ] && shift
-bin=${IRGAIL_BIN:-target/release/irgail}
-jobs=${JOBS:-2}
 . "$(dirname "$0")/ab_inputs.sh"
 ab_copy_inputs "$src" "$dest"
 for seed_dir in "$src"/repr/full/seed_*; do
