@@ -3,6 +3,10 @@
 #
 #   ab_copy_inputs SRC DEST     experts, reference experts, data and reference.json
 #   ab_copy_baselines SRC DEST  GAIL's and TPIL's runs (they read no representation), where SRC has them
+#   ab_checkpoint FROM TO DATA [STEPS]
+#                               a representation's checkpoint.json FROM written to TO, naming DATA
+#                               (DEST's copy of SRC's repr.safetensors, the same bytes) as its data
+#                               file; with STEPS (≥ its finished step count) training resumes to STEPS
 #
 # Sets `bin` (IRGAIL_BIN, default target/release/irgail) and `jobs` (JOBS, default 2).
 
@@ -28,4 +32,18 @@ ab_copy_baselines() {
       [ -e "$dest/runs/$c/$v" ] || [ ! -e "$cell/$v" ] || cp -r "$cell/$v" "$dest/runs/$c/$v"
     done
   done
+}
+
+ab_checkpoint() {
+  python3 - "$@" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+m["run"]["data"] = sys.argv[3]
+if len(sys.argv) > 4:
+    steps = int(sys.argv[4])
+    assert m["trainer"]["step"] == m["trainer"]["cfg"]["steps"], "SRC's representation did not finish"
+    assert m["trainer"]["step"] <= steps, "STEPS is below SRC's steps"
+    m["trainer"]["cfg"]["steps"] = steps
+json.dump(m, open(sys.argv[2], "w"))
+PY
 }

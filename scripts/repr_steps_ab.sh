@@ -21,15 +21,7 @@ for seed_dir in "$src"/repr/full/seed_*; do
   if [ ! -e "$to/checkpoint.json" ]; then
     mkdir -p "$to"
     cp "$seed_dir"/checkpoint.safetensors "$seed_dir"/losses.csv "$to/"
-    python3 - "$seed_dir/checkpoint.json" "$to/checkpoint.json" "$dest/data/repr.safetensors" "$steps" <<'PY'
-import json, sys
-m = json.load(open(sys.argv[1]))
-assert m["trainer"]["step"] == m["trainer"]["cfg"]["steps"], "SRC's representation did not finish"
-assert m["trainer"]["step"] <= int(sys.argv[4]), "STEPS is below SRC's steps"
-m["run"]["data"] = sys.argv[3]
-m["trainer"]["cfg"]["steps"] = int(sys.argv[4])
-json.dump(m, open(sys.argv[2], "w"))
-PY
+    ab_checkpoint "$seed_dir/checkpoint.json" "$to/checkpoint.json" "$dest/data/repr.safetensors" "$steps"
   fi
 done
 ab_copy_baselines "$src" "$dest"

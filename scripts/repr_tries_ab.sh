@@ -20,13 +20,7 @@ for seed_dir in "$src"/repr/full/seed_*; do
   if [ ! -e "$dest/repr/full/$s/try_0/invariance.json" ]; then
     mkdir -p "$dest/repr/full/$s/try_0"
     cp "$seed_dir"/* "$dest/repr/full/$s/try_0/"
-    # The checkpoint names its data file; the copy's is DEST's (the same bytes).
-    python3 - "$dest/repr/full/$s/try_0/checkpoint.json" "$dest/data/repr.safetensors" <<'PY'
-import json, sys
-m = json.load(open(sys.argv[1]))
-m["run"]["data"] = sys.argv[2]
-json.dump(m, open(sys.argv[1], "w"))
-PY
+    ab_checkpoint "$seed_dir/checkpoint.json" "$dest/repr/full/$s/try_0/checkpoint.json" "$dest/data/repr.safetensors"
   fi
 done
 ab_copy_baselines "$src" "$dest"
