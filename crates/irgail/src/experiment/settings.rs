@@ -234,9 +234,6 @@ impl Default for ExpertSettings {
     }
 }
 
-/// The most tries an expert may take (each is a full expert's training).
-pub const MAX_EXPERT_TRIES: usize = crate::tries::MAX_TRIES;
-
 /// `--set FIELD=n` of a several-seed stage: 1 to [`crate::tries::MAX_TRIES`] tries.
 fn check_tries(field: &str, n: usize, what: &str) -> Result<()> {
     let max = crate::tries::MAX_TRIES;
