@@ -117,30 +117,58 @@ impl Posterior {
         total / self.rows() as f64
     }
 
+    /// The KL term with a free-bits floor of `floor` nats on each dimension, and each
+    /// dimension's weight in its gradient: without a floor (`floor` ≤ 0) [`Posterior::kl`] and
+    /// 1 everywhere; with one Σ_d max(`floor`, KL_d), KL_d the dimension's KL averaged over
+    /// rows, and 1 where KL_d ≥ `floor`, 0 elsewhere.
+    pub(crate) fn kl_term(&self, floor: f64) -> (f64, Vec<f32>) {
+        let d = self.dim;
+        if floor <= 0.0 {
+            return (self.kl(), vec![1.0; d]);
+        }
+        let mut per_dim = vec![0.0f64; d];
+        for row in self.trace.output().chunks(2 * d) {
+            for (j, kl) in per_dim.iter_mut().enumerate() {
+                let (m, lv) = (row[j], row[d + j].clamp(-10.0, 10.0));
+                *kl += 0.5 * (m * m + lv.exp() - 1.0 - lv) as f64;
+            }
+        }
+        let n = self.rows() as f64;
+        let (floored, on): (Vec<f64>, Vec<f32>) = per_dim
+            .into_iter()
+            .map(|k| k / n)
+            .map(|k| (k.max(floor), if k >= floor { 1.0 } else { 0.0 }))
+            .unzip();
+        (floored.iter().sum(), on)
+    }
+
     /// Back-propagates `dz` (∂loss/∂z), `dmu` (a loss's gradient on the means themselves, where
-    /// one reads them) and `kl_weight`·∂KL into the encoder's parameter gradients: ∂z/∂μ = 1,
-    /// ∂z/∂logvar = ½σε (zero where the clamp is active); ∂KL/∂μ = μ/B,
-    /// ∂KL/∂logvar = ½(σ² − 1)/B.
+    /// one reads them) and, per dimension j, `kl_weights[j]`·∂KL_j into the encoder's parameter
+    /// gradients (no KL gradient where `kl_weights` is empty): ∂z/∂μ = 1, ∂z/∂logvar = ½σε
+    /// (zero where the clamp is active); ∂KL/∂μ = μ/B, ∂KL/∂logvar = ½(σ² − 1)/B.
     pub(crate) fn backward(
         &self,
         enc: &Mlp,
         dz: &[f32],
         dmu: Option<&[f32]>,
-        kl_weight: f32,
+        kl_weights: &[f32],
         grads: &mut GradStore,
     ) -> Result<()> {
         let d = self.dim;
-        let k = kl_weight / self.rows() as f32;
+        let rows = self.rows() as f32;
+        let k: Vec<f32> = (0..d)
+            .map(|j| kl_weights.get(j).map_or(0.0, |w| w / rows))
+            .collect();
         let out = self.trace.output();
         let mut dout = vec![0.0f32; out.len()];
         for (i, (row, drow)) in out.chunks(2 * d).zip(dout.chunks_mut(2 * d)).enumerate() {
             for j in 0..d {
                 let (g, m, raw) = (dz[i * d + j], row[j], row[d + j]);
-                drow[j] = g + k * m + dmu.map_or(0.0, |mu| mu[i * d + j]);
+                drow[j] = g + k[j] * m + dmu.map_or(0.0, |mu| mu[i * d + j]);
                 if raw > -10.0 && raw < 10.0 {
                     let sigma = (raw * 0.5).exp();
                     drow[d + j] =
-                        0.5 * g * sigma * self.eps[i * d + j] + k * 0.5 * (raw.exp() - 1.0);
+                        0.5 * g * sigma * self.eps[i * d + j] + k[j] * 0.5 * (raw.exp() - 1.0);
                 }
             }
         }

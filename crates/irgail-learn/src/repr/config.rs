@@ -131,6 +131,16 @@ pub struct ReprConfig {
     /// the first step.
     #[serde(default)]
     pub kl_warmup: usize,
+    /// Free bits on the state code (Kingma et al. 2016; a labelled deviation, not in the paper
+    /// or the authors' code): a floor of F nats under each state-code dimension's KL term,
+    /// averaged over the batch, so the term is Σ_d max(F, KL_d) and a dimension whose KL is
+    /// below F feels no pull towards the prior (the usual guard against the prior switching
+    /// dimensions off). 0 (the default, and what a checkpoint without it means): off.
+    #[serde(default)]
+    pub kl_free_bits_state: f64,
+    /// The same floor on each action-code dimension's KL term. 0 (the default): off.
+    #[serde(default)]
+    pub kl_free_bits_action: f64,
 }
 
 fn yes() -> bool {
@@ -276,6 +286,8 @@ impl Default for ReprConfig {
             align_scale: true,
             align_keep_pooled: false,
             kl_warmup: 0,
+            kl_free_bits_state: 0.0,
+            kl_free_bits_action: 0.0,
         }
     }
 }
@@ -296,6 +308,16 @@ impl ReprConfig {
             self.lambda_kl
         } else {
             self.lambda_kl * (step + 1) as f64 / self.kl_warmup as f64
+        }
+    }
+
+    /// The free-bits floor F on each dimension's KL term of the state (`true`) or action code
+    /// (0: none).
+    pub fn kl_free_bits(&self, state: bool) -> f64 {
+        if state {
+            self.kl_free_bits_state
+        } else {
+            self.kl_free_bits_action
         }
     }
 
@@ -336,6 +358,8 @@ impl ReprConfig {
             ("c_adversary", self.c_adversary),
             ("hsic", self.hsic),
             ("prune_snr", self.prune_snr),
+            ("kl_free_bits_state", self.kl_free_bits_state),
+            ("kl_free_bits_action", self.kl_free_bits_action),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(LearnError::config(f, v, "must be ≥ 0"));

@@ -55,6 +55,7 @@ impl ReprTrainer {
         let z_s = g.sample(&mut rng)?;
         let rec_s = sq(&m.decode_state(&z_s, &c)?, &s)?;
         let kl_s = g.kl_to_standard_normal()?.mean_all()?;
+        let kl_term_s = g.kl_term(cfg.kl_free_bits_state)?;
         let mi_s = self
             .mine_s
             .eval(&mi_input(&z_s, &g.mean)?, &c_mi, &mut rng, false)?;
@@ -81,6 +82,7 @@ impl ReprTrainer {
         let z_a = g.sample(&mut rng)?;
         let rec_a = sq(&m.decode_action(&z_a, &c)?, &a)?;
         let kl_a = g.kl_to_standard_normal()?.mean_all()?;
+        let kl_term_a = g.kl_term(cfg.kl_free_bits_action)?;
         let mi_a = self
             .mine_a
             .eval(&mi_input(&z_a, &g.mean)?, &c_mi, &mut rng, false)?;
@@ -88,7 +90,7 @@ impl ReprTrainer {
         let hsic_a = hsic(false, &g.mean)?;
         let dynamics = sq(&m.dynamics(&z_s, &z_a)?, &z_s2)?;
         let total = (((rec_s.clone() + &rec_s2)? * cfg.lambda_recon)?
-            + ((&rec_a + ((&kl_s + &kl_a)? * cfg.lambda_kl_at(self.step))?)?
+            + ((&rec_a + ((kl_term_s + kl_term_a)? * cfg.lambda_kl_at(self.step))?)?
                 + ((&mi_s.surrogate + &mi_a.surrogate)? * cfg.lambda_disent)?)?)?;
         let total = ((total + (&dynamics * cfg.lambda_dyn)?)?
             + (m.dynamics_l2()? * cfg.dyn_weight_decay)?)?;

@@ -36,11 +36,12 @@ impl ReprTrainer {
         let m = &self.model;
         let l_rec = cfg.lambda_recon;
         let positions = self.mine_positions(cfg.batch_per_robot);
-        let reg = |mine, adversary, hsic| Regularisers {
+        let reg = |mine, adversary, hsic, kl_free_bits| Regularisers {
             mine,
             adversary,
             hsic,
             lambda_kl: cfg.lambda_kl_at(self.step),
+            kl_free_bits,
             lambda_mi: cfg.lambda_disent,
             mi_gradient: cfg.mi_gradient,
             on_means: cfg.mine_input == MineInput::Mean,
@@ -52,8 +53,18 @@ impl ReprTrainer {
             self.adv_a.as_ref().map(|a| (a, l_adv)),
         );
         let (reg_s, reg_a) = (
-            reg(&mut self.mine_s, adv_s, cfg.hsic_on(true)),
-            reg(&mut self.mine_a, adv_a, cfg.hsic_on(false)),
+            reg(
+                &mut self.mine_s,
+                adv_s,
+                cfg.hsic_on(true),
+                cfg.kl_free_bits(true),
+            ),
+            reg(
+                &mut self.mine_a,
+                adv_a,
+                cfg.hsic_on(false),
+                cfg.kl_free_bits(false),
+            ),
         );
         let (st, act) = (
             (&m.enc_s, &m.dec_s, cfg.z_state),
@@ -129,8 +140,9 @@ struct HandBranch {
     grads: GradStore,
     value: f64,
     rec: f64,
-    /// The weight of the KL term (0 for the s' branch, which has none).
-    kl_weight: f32,
+    /// Each code dimension's weight in the KL term's gradient (empty for the s' branch, which
+    /// has none).
+    kl_weights: Vec<f32>,
     /// KL and MINE terms (state and action branches).
     reg: Option<(f64, MineTerms)>,
     /// HSIC(μ, c) on MINE's rows (NaN without the penalty).
@@ -146,6 +158,8 @@ struct Regularisers<'a> {
     /// The weight λ_hsic of HSIC(μ, c) and its kernel (`None`: off).
     hsic: Option<(f64, HsicKernel)>,
     lambda_kl: f64,
+    /// The free-bits floor on each dimension's KL (0: none).
+    kl_free_bits: f64,
     lambda_mi: f64,
     mi_gradient: bool,
     /// MINE measures the posterior means (else the samples).
@@ -171,9 +185,10 @@ impl HandBranch {
         let mut grads = GradStore::default();
         let (rec, mut dz) = reconstruction(dec, (&post.z, c), x, b, rec_weight as f32, &mut grads)?;
         let mut value = rec_weight * rec;
-        let (mut kl_weight, mut terms, mut dmu, mut hsic) = (0.0, None, None, f64::NAN);
+        let (mut kl_weights, mut terms, mut dmu, mut hsic) = (vec![], None, None, f64::NAN);
         if let Some(r) = reg {
             let kl = post.kl();
+            let (kl_term, on) = post.kl_term(r.kl_free_bits);
             // MINE's input: the sample (borrowed) or the means, on every row or on `r.rows`
             // (copied out only then): the default costs no copy on this per-step path.
             let on_mu = r.adversary.is_some() || r.hsic.is_some();
@@ -219,8 +234,8 @@ impl HandBranch {
                     hsic = v;
                 }
             }
-            value += r.lambda_kl * kl + r.lambda_mi * mi.surrogate;
-            kl_weight = r.lambda_kl as f32;
+            value += r.lambda_kl * kl_term + r.lambda_mi * mi.surrogate;
+            kl_weights = on.iter().map(|w| w * r.lambda_kl as f32).collect();
             terms = Some((kl, mi));
         }
         Ok(Self {
@@ -230,7 +245,7 @@ impl HandBranch {
             grads,
             value,
             rec,
-            kl_weight,
+            kl_weights,
             reg: terms,
             hsic,
         })
@@ -244,7 +259,7 @@ impl HandBranch {
             enc,
             &self.dz,
             self.dmu.as_deref(),
-            self.kl_weight,
+            &self.kl_weights,
             &mut self.grads,
         )
     }

@@ -130,6 +130,21 @@ impl Gaussian {
         let t = ((self.mean.sqr()? + self.logvar.exp()?)? - 1.0)?.sub(&self.logvar)?;
         Ok((t.sum(D::Minus1)? * 0.5)?)
     }
+
+    /// The KL term of a batch with a free-bits floor of `floor` nats on each dimension: without
+    /// one (`floor` ≤ 0) the mean over rows of [`Gaussian::kl_to_standard_normal`]; with one
+    /// Σ_d max(`floor`, KL_d), KL_d the dimension's KL averaged over rows, whose gradient is
+    /// KL_d's where KL_d ≥ `floor` and 0 elsewhere. A scalar.
+    pub fn kl_term(&self, floor: f64) -> Result<Tensor> {
+        if floor <= 0.0 {
+            return Ok(self.kl_to_standard_normal()?.mean_all()?);
+        }
+        let t = ((self.mean.sqr()? + self.logvar.exp()?)? - 1.0)?.sub(&self.logvar)?;
+        let per_dim = (t.mean(0)? * 0.5)?;
+        let above = per_dim.ge(floor)?.to_dtype(per_dim.dtype())?.detach();
+        let below = above.affine(-1.0, 1.0)?;
+        Ok(((per_dim * &above)? + (below * floor)?)?.sum_all()?)
+    }
 }
 
 fn mlp(

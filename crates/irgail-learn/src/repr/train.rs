@@ -611,6 +611,102 @@ pub(crate) mod tests {
         assert!(err.to_string().contains("kl_warmup"), "{err}");
     }
 
+    /// Free bits: floors above every dimension's KL make the KL terms λ3·dim·F with no gradient
+    /// (the gradient of λ3 = 0); a floor at the mean dimension's KL raises the total, changes
+    /// the gradient but keeps part of the KL's, and agrees between the hand and the graph step;
+    /// F = 0 is off (bit for bit).
+    #[test]
+    fn free_bits_floor_each_dimensions_kl() {
+        let base = ReprConfig::default();
+        let (data, info) = (robots(3), three_robots_info());
+        let new = |cfg: &ReprConfig| {
+            ReprTrainer::with_info(cfg.clone(), &data, &info, 4, &Device::Cpu).unwrap()
+        };
+        let grads = |t: &mut ReprTrainer, by_hand: bool| {
+            let (l, g) = if by_hand {
+                t.hand_step().unwrap()
+            } else {
+                t.graph_step().unwrap()
+            };
+            let g = t.opt.grads(&g.iter().collect::<Vec<_>>()).unwrap();
+            let g: Vec<f32> = g.into_iter().flat_map(|g| g.unwrap_or_default()).collect();
+            (l, g)
+        };
+        let l = base.lambda_kl;
+        let (z_s, z_a) = (base.z_state as f64, base.z_action as f64);
+        for by_hand in [true, false] {
+            let (l0, g0) = grads(&mut new(&base), by_hand);
+            // Above every dimension: the KL terms' gradient vanishes, their value is λ3·dim·F.
+            let high = ReprConfig {
+                kl_free_bits_state: 100.0,
+                kl_free_bits_action: 50.0,
+                ..base.clone()
+            };
+            let (lh, gh) = grads(&mut new(&high), by_hand);
+            let (_, g_nokl) = grads(
+                &mut new(&ReprConfig {
+                    lambda_kl: 0.0,
+                    ..base.clone()
+                }),
+                by_hand,
+            );
+            assert_eq!((lh.kl_state, lh.kl_action), (l0.kl_state, l0.kl_action));
+            let want = l * (z_s * 100.0 + z_a * 50.0 - l0.kl_state - l0.kl_action);
+            let got = lh.total - l0.total;
+            assert!(
+                (got - want).abs() < 1e-4 * want,
+                "hand {by_hand}: {got} vs {want}"
+            );
+            let gap = gh.iter().zip(&g_nokl).map(|(a, b)| (a - b).abs());
+            assert!(gap.fold(0.0f32, f32::max) < 1e-6, "hand {by_hand}");
+            assert!(g0.iter().zip(&gh).any(|(a, b)| (a - b).abs() > 1e-4));
+            // At the mean dimension's KL: some dimensions floored, some not.
+            let f = l0.kl_state / z_s;
+            let mid = ReprConfig {
+                kl_free_bits_state: f,
+                ..base.clone()
+            };
+            let (lm, gm) = grads(&mut new(&mid), by_hand);
+            let raised = lm.total - l0.total;
+            assert!(raised > 1e-9 && raised < l * z_s * f, "{raised}");
+            // Its gradient is neither the unfloored one nor the one without the state's KL.
+            let differs = |g: &[f32]| g.iter().zip(&gm).any(|(a, b)| (a - b).abs() > 1e-5);
+            let (_, g_nokl_s) = grads(
+                &mut new(&ReprConfig {
+                    kl_free_bits_state: 100.0,
+                    ..base.clone()
+                }),
+                by_hand,
+            );
+            assert!(differs(&g0) && differs(&g_nokl_s), "hand {by_hand}");
+            let off = ReprConfig {
+                kl_free_bits_state: 0.0,
+                ..base.clone()
+            };
+            let (lo, go) = grads(&mut new(&off), by_hand);
+            assert_eq!((lo.total, go), (l0.total, g0));
+        }
+        // Floors at the mean dimension's KL of both codes: the hand step is the graph step.
+        let (l0, _) = grads(&mut new(&base), true);
+        let mid = ReprConfig {
+            kl_free_bits_state: l0.kl_state / z_s,
+            kl_free_bits_action: l0.kl_action / z_a,
+            ..base.clone()
+        };
+        let ((lh, gh), (lg, gg)) = (grads(&mut new(&mid), true), grads(&mut new(&mid), false));
+        assert!((lh.total - lg.total).abs() < 1e-5 * (1.0 + lg.total.abs()));
+        for (x, y) in gh.iter().zip(&gg) {
+            assert!((x - y).abs() / (1e-3 + y.abs()) < 1e-4, "{x} vs {y}");
+        }
+        let err = ReprConfig {
+            kl_free_bits_action: -0.5,
+            ..base
+        }
+        .validate()
+        .unwrap_err();
+        assert!(err.to_string().contains("kl_free_bits_action"), "{err}");
+    }
+
     /// With `mine_rows = random` every MINE batch (the T steps' and the main step's rows) is
     /// drawn from the random-policy robots only; with `all` from every robot.
     #[test]
