@@ -117,14 +117,14 @@ impl Posterior {
         total / self.rows() as f64
     }
 
-    /// The KL term with a free-bits floor of `floor` nats on each dimension, and each
-    /// dimension's weight in its gradient: without a floor (`floor` ≤ 0) [`Posterior::kl`] and
-    /// 1 everywhere; with one Σ_d max(`floor`, KL_d), KL_d the dimension's KL averaged over
-    /// rows, and 1 where KL_d ≥ `floor`, 0 elsewhere.
-    pub(crate) fn kl_term(&self, floor: f64) -> (f64, Vec<f32>) {
-        let d = self.dim;
+    /// [`Posterior::kl`], the KL term with a free-bits floor of `floor` nats on each dimension,
+    /// and each dimension's weight in the term's gradient: without a floor (`floor` ≤ 0) the KL
+    /// itself and 1 everywhere; with one Σ_d max(`floor`, KL_d), KL_d the dimension's KL
+    /// averaged over rows, and 1 where KL_d ≥ `floor`, 0 elsewhere.
+    pub(crate) fn kl_term(&self, floor: f64) -> (f64, f64, Vec<f32>) {
+        let (d, kl) = (self.dim, self.kl());
         if floor <= 0.0 {
-            return (self.kl(), vec![1.0; d]);
+            return (kl, kl, vec![1.0; d]);
         }
         let mut per_dim = vec![0.0f64; d];
         for row in self.trace.output().chunks(2 * d) {
@@ -139,7 +139,7 @@ impl Posterior {
             .map(|k| k / n)
             .map(|k| (k.max(floor), if k >= floor { 1.0 } else { 0.0 }))
             .unzip();
-        (floored.iter().sum(), on)
+        (kl, floored.iter().sum(), on)
     }
 
     /// Back-propagates `dz` (∂loss/∂z), `dmu` (a loss's gradient on the means themselves, where

@@ -187,8 +187,7 @@ impl HandBranch {
         let mut value = rec_weight * rec;
         let (mut kl_weights, mut terms, mut dmu, mut hsic) = (vec![], None, None, f64::NAN);
         if let Some(r) = reg {
-            let kl = post.kl();
-            let (kl_term, on) = post.kl_term(r.kl_free_bits);
+            let (kl, kl_term, on) = post.kl_term(r.kl_free_bits);
             // MINE's input: the sample (borrowed) or the means, on every row or on `r.rows`
             // (copied out only then): the default costs no copy on this per-step path.
             let on_mu = r.adversary.is_some() || r.hsic.is_some();
