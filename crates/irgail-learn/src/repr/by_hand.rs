@@ -112,7 +112,7 @@ impl Posterior {
             .output()
             .chunks(2 * d)
             .flat_map(|row| (0..d).map(move |j| (row[j], row[d + j].clamp(-10.0, 10.0))))
-            .map(|(m, lv)| 0.5 * (m * m + lv.exp() - 1.0 - lv) as f64)
+            .map(|(m, lv)| kl_element(m, lv))
             .sum();
         total / self.rows() as f64
     }
@@ -129,8 +129,7 @@ impl Posterior {
         let mut per_dim = vec![0.0f64; d];
         for row in self.trace.output().chunks(2 * d) {
             for (j, kl) in per_dim.iter_mut().enumerate() {
-                let (m, lv) = (row[j], row[d + j].clamp(-10.0, 10.0));
-                *kl += 0.5 * (m * m + lv.exp() - 1.0 - lv) as f64;
+                *kl += kl_element(row[j], row[d + j].clamp(-10.0, 10.0));
             }
         }
         let n = self.rows() as f64;
@@ -175,6 +174,11 @@ impl Posterior {
         enc.backward_traced(&self.trace, dout, Some(grads), false)?;
         Ok(())
     }
+}
+
+/// One coordinate's KL(N(m, e^lv) ‖ N(0, 1)) = ½(m² + e^lv − 1 − lv) (lv already clamped).
+fn kl_element(m: f32, lv: f32) -> f64 {
+    0.5 * (m * m + lv.exp() - 1.0 - lv) as f64
 }
 
 /// ½‖Γ(z, c) − y‖² summed over dimensions and averaged over rows, and `weight`·∂/∂z; Γ's

@@ -54,8 +54,7 @@ impl ReprTrainer {
         let g = m.encode_state(&s, &c)?;
         let z_s = g.sample(&mut rng)?;
         let rec_s = sq(&m.decode_state(&z_s, &c)?, &s)?;
-        let kl_s = g.kl_to_standard_normal()?.mean_all()?;
-        let kl_term_s = g.kl_term(cfg.kl_free_bits_state)?;
+        let (kl_s, kl_term_s) = g.kl_term(cfg.kl_free_bits_state)?;
         let mi_s = self
             .mine_s
             .eval(&mi_input(&z_s, &g.mean)?, &c_mi, &mut rng, false)?;
@@ -81,8 +80,7 @@ impl ReprTrainer {
         let g = m.encode_action(&a, &c)?;
         let z_a = g.sample(&mut rng)?;
         let rec_a = sq(&m.decode_action(&z_a, &c)?, &a)?;
-        let kl_a = g.kl_to_standard_normal()?.mean_all()?;
-        let kl_term_a = g.kl_term(cfg.kl_free_bits_action)?;
+        let (kl_a, kl_term_a) = g.kl_term(cfg.kl_free_bits_action)?;
         let mi_a = self
             .mine_a
             .eval(&mi_input(&z_a, &g.mean)?, &c_mi, &mut rng, false)?;

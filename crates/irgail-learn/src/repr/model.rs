@@ -127,23 +127,27 @@ impl Gaussian {
 
     /// KL(N(mean, exp(logvar)) ‖ N(0, I)) per row, `[B]`: ½Σ(μ² + σ² − 1 − log σ²).
     pub fn kl_to_standard_normal(&self) -> Result<Tensor> {
-        let t = ((self.mean.sqr()? + self.logvar.exp()?)? - 1.0)?.sub(&self.logvar)?;
-        Ok((t.sum(D::Minus1)? * 0.5)?)
+        Ok((self.twice_kl_elements()?.sum(D::Minus1)? * 0.5)?)
     }
 
-    /// The KL term of a batch with a free-bits floor of `floor` nats on each dimension: without
-    /// one (`floor` ≤ 0) the mean over rows of [`Gaussian::kl_to_standard_normal`]; with one
-    /// Σ_d max(`floor`, KL_d), KL_d the dimension's KL averaged over rows, whose gradient is
-    /// KL_d's where KL_d ≥ `floor` and 0 elsewhere. A scalar.
-    pub fn kl_term(&self, floor: f64) -> Result<Tensor> {
+    /// 2·KL per coordinate, `[B, dim]`: μ² + σ² − 1 − log σ².
+    fn twice_kl_elements(&self) -> Result<Tensor> {
+        Ok(((self.mean.sqr()? + self.logvar.exp()?)? - 1.0)?.sub(&self.logvar)?)
+    }
+
+    /// The batch's KL (the mean over rows of [`Gaussian::kl_to_standard_normal`]) and its KL
+    /// term with a free-bits floor of `floor` nats on each dimension: without one (`floor` ≤ 0)
+    /// the KL itself; with one Σ_d max(`floor`, KL_d), KL_d the dimension's KL averaged over
+    /// rows, whose gradient is KL_d's where KL_d ≥ `floor` and 0 elsewhere. Two scalars.
+    pub fn kl_term(&self, floor: f64) -> Result<(Tensor, Tensor)> {
+        let kl = self.kl_to_standard_normal()?.mean_all()?;
         if floor <= 0.0 {
-            return Ok(self.kl_to_standard_normal()?.mean_all()?);
+            return Ok((kl.clone(), kl));
         }
-        let t = ((self.mean.sqr()? + self.logvar.exp()?)? - 1.0)?.sub(&self.logvar)?;
-        let per_dim = (t.mean(0)? * 0.5)?;
+        let per_dim = (self.twice_kl_elements()?.mean(0)? * 0.5)?;
         let above = per_dim.ge(floor)?.to_dtype(per_dim.dtype())?.detach();
         let below = above.affine(-1.0, 1.0)?;
-        Ok(((per_dim * &above)? + (below * floor)?)?.sum_all()?)
+        Ok((kl, ((per_dim * &above)? + (below * floor)?)?.sum_all()?))
     }
 }
 
