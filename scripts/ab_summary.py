@@ -10,6 +10,8 @@ import statistics
 import sys
 from pathlib import Path
 
+from invariance_reports import full_reports
+
 
 def mean_std(x):
     x = [v for v in x if v is not None]
@@ -32,13 +34,7 @@ def main(dirs):
         if not res.exists():
             continue
         r = json.loads(res.read_text())
-        inv = [json.loads(p.read_text()) for p in sorted(d.glob("repr/full/seed_*/invariance.json"))]
-        # the chosen representations only, not a several-seed one's tries (full_seed_1_try_0_…)
-        inv += [
-            json.loads(p.read_text())
-            for p in sorted(d.glob("invariance/full_seed_*.json"))
-            if p.stem.removeprefix("full_seed_").isdigit()
-        ]
+        inv = list(full_reports(d).values())
         def inv_mean(k):
             return statistics.fmean(i[k] for i in inv) if inv else float("nan")
         variants = []

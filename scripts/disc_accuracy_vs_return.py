@@ -7,7 +7,9 @@ accuracy band and, over every pair of seeds on one target, what `imitate.tries` 
 often the run with the lower score (the one the rule keeps) has the higher return, and the mean
 return of the kept run minus the pair's mean.
 
-    scripts/disc_accuracy_vs_return.py runs/ab/swk_default_irgail runs/ab/swk_disc_upd40 ... [--variant irgail]
+    scripts/disc_accuracy_vs_return.py runs/ab/swk_default_irgail runs/ab/swk_disc_upd40 ... [--variant irgail] [--mode int|ext]
+
+First, per folder, the mean of that accuracy over its runs.
 
 It needs full run folders: compact copies (scripts/keep_results.py) keep every 4th row.
 """
@@ -22,18 +24,23 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("folders", nargs="+", type=Path)
     ap.add_argument("--variant", default="irgail")
+    ap.add_argument("--mode", choices=["int", "ext"], help="only that mode's runs")
     a = ap.parse_args()
     rows = []
     by_target = {}
     for folder in a.folders:
-        for res in sorted(folder.glob(f"runs/*/{a.variant}/seed_*/result.json")):
+        accs = []
+        for res in sorted(folder.glob(f"runs/{a.mode or ''}*/{a.variant}/seed_*/result.json")):
             ret = json.loads(res.read_text())["return_mean"]
             last = list(csv.DictReader(open(res.parent / "progress.csv")))[-10:]
             acc = st.mean(
                 (float(r["disc_expert_accuracy"]) + float(r["disc_agent_accuracy"])) / 2 for r in last
             )
             rows.append((acc, ret))
+            accs.append(acc)
             by_target.setdefault((folder, res.parent.parent.parent.name), []).append((acc, ret))
+        if accs:
+            print(f"{folder}: {len(accs)} runs, mean final accuracy {st.mean(accs):.4f}")
 
     def ranks(v):
         r = [0] * len(v)

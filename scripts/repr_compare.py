@@ -2,7 +2,7 @@
 """Representations against a baseline, seed by seed, from their held-out invariance reports: the
 state dimensions kept by pruning, R²(c | μ_s) and R²(c | μ_a), the reconstruction (state +
 action, and each alone) relative to the baseline's representation of the same seed, and the
-latent dynamics error. The tables of docs/results.md's representation A/Bs come from it.
+latent dynamics error. docs/results.md's free-bits tables (2026-12-24) come from it.
 
     scripts/repr_compare.py BASE DIR [DIR ...]
 
@@ -14,22 +14,20 @@ import json
 import sys
 from pathlib import Path
 
+from invariance_reports import full_reports
+
 
 def reports(folder):
     """{seed: invariance report} of one folder, whichever of the three layouts it has."""
     d = Path(folder)
-    found = {}
-    for f in sorted(d.glob("repr/full/seed_*/invariance.json")):
-        found[int(f.parent.name.removeprefix("seed_"))] = f
-    for f in sorted(d.glob("invariance/full_seed_*.json")):
-        found[int(f.stem.removeprefix("full_seed_"))] = f
+    found = full_reports(d)
     if (d / "invariance.json").is_file():
         seed = json.loads((d / "repr.json").read_text())["run"]["seed"]
-        found[int(seed)] = d / "invariance.json"
+        found[int(seed)] = json.loads((d / "invariance.json").read_text())
     if not found:
         sys.exit(f"{folder}: no invariance report (repr/full/seed_S/invariance.json, "
                  "invariance/full_seed_S.json or invariance.json with repr.json)")
-    return {s: json.loads(f.read_text()) for s, f in found.items()}
+    return found
 
 
 def kept(report):
