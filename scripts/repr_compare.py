@@ -2,7 +2,8 @@
 """Representations against a baseline, seed by seed, from their held-out invariance reports: the
 state dimensions kept by pruning, R²(c | μ_s) and R²(c | μ_a), the reconstruction (state +
 action, and each alone) relative to the baseline's representation of the same seed, and the
-latent dynamics error. docs/results.md's free-bits tables (2026-12-24) come from it.
+latent dynamics error. docs/results.md's free-bits, HSIC and null-perturbation tables
+(2026-12-24) come from it.
 
     scripts/repr_compare.py BASE DIR [DIR ...]
 
