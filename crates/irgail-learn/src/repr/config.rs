@@ -141,6 +141,14 @@ pub struct ReprConfig {
     /// The same floor on each action-code dimension's KL term. 0 (the default): off.
     #[serde(default)]
     pub kl_free_bits_action: f64,
+    /// A diagnostic that tells the initialisation from the rest of a seed's randomness: with
+    /// K ≠ 0 the encoders', decoders' and dynamics model's initial weights are those of seed
+    /// `seed + K`, while MINE's networks, every batch and every noise draw stay seed `seed`'s
+    /// (seed 1 with K = 1 starts from seed 2's weights and sees seed 1's batches; seed 2 with
+    /// K = −1 the other way round). 0 (the default, and what a checkpoint without it means):
+    /// everything from `seed`.
+    #[serde(default)]
+    pub init_seed_offset: i64,
 }
 
 fn yes() -> bool {
@@ -288,6 +296,7 @@ impl Default for ReprConfig {
             kl_warmup: 0,
             kl_free_bits_state: 0.0,
             kl_free_bits_action: 0.0,
+            init_seed_offset: 0,
         }
     }
 }

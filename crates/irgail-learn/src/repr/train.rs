@@ -163,7 +163,12 @@ impl ReprTrainer {
         let mine_robots = mine_robots(cfg.mine_rows, info, &train)?;
         let mut rng = Pcg32::seed_from_u64(seed);
         let dims = (t.obs_dim, t.act_dim, t.cfg_dim);
-        let model = ReprModel::new(cfg.clone(), dims, norm, &mut rng, dev)?;
+        let mut model = ReprModel::new(cfg.clone(), dims, norm.clone(), &mut rng, dev)?;
+        if cfg.init_seed_offset != 0 {
+            // `rng` has drawn seed's weights above, so what follows it is unchanged.
+            let mut init = Pcg32::seed_from_u64(seed.wrapping_add_signed(cfg.init_seed_offset));
+            model = ReprModel::new(cfg.clone(), dims, norm, &mut init, dev)?;
+        }
         let spec = MineSpec {
             hidden: &cfg.mine_hidden,
             activation: MINE_ACTIVATION,
@@ -456,6 +461,46 @@ pub(crate) mod tests {
                 l.total + l.mi_state + l.mi_action
             })
             .collect()
+    }
+
+    /// Every variable of `vars` by name, as numbers.
+    fn weights(vars: &candle_nn::VarMap) -> std::collections::BTreeMap<String, Vec<f32>> {
+        let data = vars.data().lock().unwrap();
+        data.iter()
+            .map(|(k, v)| {
+                (
+                    k.clone(),
+                    v.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+                )
+            })
+            .collect()
+    }
+
+    /// `init_seed_offset = 1` on seed 1: the encoders', decoders' and dynamics model's initial
+    /// weights are seed 2's, MINE's networks and the batches seed 1's.
+    #[test]
+    fn init_seed_offset_takes_another_seeds_weights_and_keeps_the_batches() {
+        let trainer = |seed, offset| {
+            let cfg = ReprConfig {
+                init_seed_offset: offset,
+                ..ReprConfig::default()
+            };
+            ReprTrainer::new(cfg, &two_robots(), seed, &Device::Cpu).unwrap()
+        };
+        let (mut mixed, mut one, two) = (trainer(1, 1), trainer(1, 0), trainer(2, 0));
+        let model = weights(&mixed.model.vars);
+        assert!(!model.is_empty());
+        assert_eq!(model, weights(&two.model.vars), "seed 2's initial weights");
+        assert_ne!(model, weights(&one.model.vars), "not seed 1's");
+        assert_eq!(weights(&mixed.mine_s.vars), weights(&one.mine_s.vars));
+        assert_eq!(weights(&mixed.mine_a.vars), weights(&one.mine_a.vars));
+        assert_eq!(mixed.draw_batch(8), one.draw_batch(8), "seed 1's batches");
+        assert_ne!(trainer(1, 1).draw_batch(8), trainer(2, 0).draw_batch(8));
+        // And back: seed 2 from seed 1's weights.
+        assert_eq!(
+            weights(&trainer(2, -1).model.vars),
+            weights(&one.model.vars)
+        );
     }
 
     /// Three robots, the last an expert: what `mine_rows = random` and `c_scaling = space` need.
