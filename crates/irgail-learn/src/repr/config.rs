@@ -149,6 +149,24 @@ pub struct ReprConfig {
     /// everything from `seed`.
     #[serde(default)]
     pub init_seed_offset: i64,
+    /// How the encoders', decoders' and dynamics model's weights start: `torch` (the default,
+    /// the authors' PyTorch `Linear` default, U(±1/√fan_in), and what a checkpoint without it
+    /// means) or `orthogonal` (a labelled deviation: orthogonal weights with gain √2 on the
+    /// hidden layers and 1 on the last, biases 0, as this crate's PPO networks start). Either
+    /// way MINE's networks, the batches and the noise are those of the run's seed.
+    #[serde(default)]
+    pub init: ReprInit,
+}
+
+/// The initialisation of the representation's networks ([`ReprConfig::init`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReprInit {
+    /// PyTorch's `Linear` default: weights and biases U(−1/√fan_in, 1/√fan_in).
+    #[default]
+    Torch,
+    /// Orthogonal weights (gain √2, the last layer 1), biases 0.
+    Orthogonal,
 }
 
 fn yes() -> bool {
@@ -297,6 +315,7 @@ impl Default for ReprConfig {
             kl_free_bits_state: 0.0,
             kl_free_bits_action: 0.0,
             init_seed_offset: 0,
+            init: ReprInit::Torch,
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The networks: Gaussian encoders Φ_s(s, c), Φ_a(a, c), decoders Γ_s(z_s, c), Γ_a(z_a, c) and the
 //! linear latent dynamics F(z_s, z_a) → z_s', with the input standardisation they were trained on.
-use super::config::ReprConfig;
-use crate::mlp::{new_var, Activation, Mlp};
+use super::config::{ReprConfig, ReprInit};
+use crate::mlp::{new_var, orthogonal, Activation, Mlp};
 use crate::{LearnError, Result};
 use candle_core::{Device, Tensor, D};
 use candle_nn::VarMap;
@@ -151,17 +151,23 @@ impl Gaussian {
     }
 }
 
+/// A ReLU network `inp → hidden… → out` initialised as `init` says.
+#[allow(clippy::too_many_arguments)]
 fn mlp(
     vars: &VarMap,
     name: &str,
     inp: usize,
     hidden: &[usize],
     out: usize,
+    init: ReprInit,
     rng: &mut impl Rng,
     dev: &Device,
 ) -> Result<Mlp> {
     let sizes = [&[inp][..], hidden, &[out]].concat();
-    Mlp::new_default_init(vars, name, &sizes, Activation::Relu, rng, dev)
+    match init {
+        ReprInit::Torch => Mlp::new_default_init(vars, name, &sizes, Activation::Relu, rng, dev),
+        ReprInit::Orthogonal => Mlp::new(vars, name, &sizes, Activation::Relu, 1.0, rng, dev),
+    }
 }
 
 impl ReprModel {
@@ -183,6 +189,7 @@ impl ReprModel {
             od + cd,
             &cfg.encoder_hidden,
             2 * zs,
+            cfg.init,
             rng,
             device,
         )?;
@@ -192,6 +199,7 @@ impl ReprModel {
             ad + cd,
             &cfg.encoder_hidden,
             2 * za,
+            cfg.init,
             rng,
             device,
         )?;
@@ -201,6 +209,7 @@ impl ReprModel {
             zs + cd,
             &cfg.state_decoder_hidden,
             od,
+            cfg.init,
             rng,
             device,
         )?;
@@ -210,13 +219,19 @@ impl ReprModel {
             za + cd,
             &cfg.action_decoder_hidden,
             ad,
+            cfg.init,
             rng,
             device,
         )?;
-        let bound = 1.0 / ((zs + za) as f32).sqrt();
-        let w: Vec<f32> = (0..zs * (zs + za))
-            .map(|_| rng.random_range(-bound..bound))
-            .collect();
+        let w: Vec<f32> = match cfg.init {
+            ReprInit::Torch => {
+                let bound = 1.0 / ((zs + za) as f32).sqrt();
+                (0..zs * (zs + za))
+                    .map(|_| rng.random_range(-bound..bound))
+                    .collect()
+            }
+            ReprInit::Orthogonal => orthogonal(zs, zs + za, 1.0, rng),
+        };
         let dyn_w = new_var(&vars, "dyn.weight", w, &[zs, zs + za], device)?;
         let dyn_b = new_var(&vars, "dyn.bias", vec![0.0; zs], &[zs], device)?;
         Ok(Self {

@@ -11,7 +11,7 @@
 //! fresh small stratified batches, with the encoders frozen (their samples detached).
 use super::adversary::Adversary;
 use super::by_hand::Posterior;
-use super::config::{CScaling, MineInput, MineRows, ReprConfig, MINE_ACTIVATION};
+use super::config::{CScaling, MineInput, MineRows, ReprConfig, ReprInit, MINE_ACTIVATION};
 use super::data::{gather, split_holdout, ReprData, Rows};
 use super::mine::{Mine, MineSpec};
 use super::model::{ReprModel, Standardizer};
@@ -163,9 +163,14 @@ impl ReprTrainer {
         let mine_robots = mine_robots(cfg.mine_rows, info, &train)?;
         let mut rng = Pcg32::seed_from_u64(seed);
         let dims = (t.obs_dim, t.act_dim, t.cfg_dim);
-        let mut model = ReprModel::new(cfg.clone(), dims, norm.clone(), &mut rng, dev)?;
-        if cfg.init_seed_offset != 0 {
-            // `rng` has drawn seed's weights above, so what follows it is unchanged.
+        // The default initialisation always draws from `rng`, so that what follows it (MINE's
+        // networks, the batches, the noise) is the seed's whatever `init` and the offset say.
+        let torch = ReprConfig {
+            init: ReprInit::Torch,
+            ..cfg.clone()
+        };
+        let mut model = ReprModel::new(torch, dims, norm.clone(), &mut rng, dev)?;
+        if cfg.init_seed_offset != 0 || cfg.init != ReprInit::Torch {
             let mut init = Pcg32::seed_from_u64(seed.wrapping_add_signed(cfg.init_seed_offset));
             model = ReprModel::new(cfg.clone(), dims, norm, &mut init, dev)?;
         }
@@ -500,6 +505,45 @@ pub(crate) mod tests {
         assert_eq!(
             weights(&trainer(2, -1).model.vars),
             weights(&one.model.vars)
+        );
+    }
+
+    /// `init = orthogonal`: the networks' weight matrices start with orthogonal rows or columns
+    /// (here the state encoder's first layer, 64 × 3: orthonormal columns times √2, so WᵀW =
+    /// 2I) and zero biases, while MINE's networks and the batches stay the seed's.
+    #[test]
+    fn orthogonal_init_starts_the_networks_orthogonal_and_keeps_the_batches() {
+        let trainer = |init| {
+            let cfg = ReprConfig {
+                init,
+                ..ReprConfig::default()
+            };
+            ReprTrainer::new(cfg, &two_robots(), 1, &Device::Cpu).unwrap()
+        };
+        let (mut ortho, mut torch) = (trainer(ReprInit::Orthogonal), trainer(ReprInit::Torch));
+        let w = weights(&ortho.model.vars);
+        let first = &w["enc_s.0.weight"];
+        assert_eq!(
+            first.len(),
+            64 * 3,
+            "64 units on 2 state + 1 configuration inputs"
+        );
+        for i in 0..3 {
+            for j in 0..3 {
+                let dot: f32 = (0..64).map(|r| first[r * 3 + i] * first[r * 3 + j]).sum();
+                let want = if i == j { 2.0 } else { 0.0 };
+                assert!((dot - want).abs() < 1e-4, "column {i}·{j} = {dot}");
+            }
+        }
+        assert!(w["enc_s.0.bias"].iter().all(|&b| b == 0.0));
+        assert!(weights(&torch.model.vars)["enc_s.0.bias"]
+            .iter()
+            .any(|&b| b != 0.0));
+        assert_eq!(weights(&ortho.mine_s.vars), weights(&torch.mine_s.vars));
+        assert_eq!(
+            ortho.draw_batch(8),
+            torch.draw_batch(8),
+            "the seed's batches"
         );
     }
 
