@@ -149,6 +149,12 @@ pub struct ReprConfig {
     /// everything from `seed`.
     #[serde(default)]
     pub init_seed_offset: i64,
+    /// With `init_seed_offset` ≠ 0, the networks that take seed `seed + K`'s initial weights;
+    /// the others keep seed `seed`'s (a finer diagnostic: which network's start decides). The
+    /// default, and what a checkpoint without it means: all five (`enc_s`, `enc_a`, `dec_s`,
+    /// `dec_a`, `dyn`).
+    #[serde(default = "all_nets")]
+    pub init_offset_nets: Vec<ReprNet>,
     /// How the encoders', decoders' and dynamics model's weights start: `torch` (the default,
     /// the authors' PyTorch `Linear` default, U(±1/√fan_in), and what a checkpoint without it
     /// means) or `orthogonal` (a labelled deviation: orthogonal weights with gain √2 on the
@@ -167,6 +173,43 @@ pub enum ReprInit {
     Torch,
     /// Orthogonal weights (gain √2, the last layer 1), biases 0.
     Orthogonal,
+}
+
+/// One of the representation's five networks, by the prefix of its parameters' names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReprNet {
+    /// The state encoder Φ_s.
+    EncS,
+    /// The action encoder Φ_a.
+    EncA,
+    /// The state decoder Γ_s.
+    DecS,
+    /// The action decoder Γ_a.
+    DecA,
+    /// The latent dynamics F.
+    Dyn,
+}
+
+impl ReprNet {
+    /// Every network.
+    pub const ALL: [ReprNet; 5] = [Self::EncS, Self::EncA, Self::DecS, Self::DecA, Self::Dyn];
+
+    /// Whether the parameter called `name` is this network's.
+    pub fn owns(self, name: &str) -> bool {
+        let prefix = match self {
+            Self::EncS => "enc_s.",
+            Self::EncA => "enc_a.",
+            Self::DecS => "dec_s.",
+            Self::DecA => "dec_a.",
+            Self::Dyn => "dyn.",
+        };
+        name.starts_with(prefix)
+    }
+}
+
+fn all_nets() -> Vec<ReprNet> {
+    ReprNet::ALL.to_vec()
 }
 
 fn yes() -> bool {
@@ -315,6 +358,7 @@ impl Default for ReprConfig {
             kl_free_bits_state: 0.0,
             kl_free_bits_action: 0.0,
             init_seed_offset: 0,
+            init_offset_nets: all_nets(),
             init: ReprInit::Torch,
         }
     }
@@ -413,6 +457,13 @@ impl ReprConfig {
                 "kl_warmup",
                 self.kl_warmup,
                 format!("must be at most steps ({})", self.steps),
+            ));
+        }
+        if self.init_seed_offset != 0 && self.init_offset_nets.is_empty() {
+            return Err(LearnError::config(
+                "init_offset_nets",
+                "[]",
+                "must name at least one of enc_s, enc_a, dec_s, dec_a, dyn",
             ));
         }
         if !(self.holdout_fraction > 0.0 && self.holdout_fraction < 0.5) {

@@ -251,6 +251,35 @@ impl ReprModel {
         })
     }
 
+    /// `nets`' parameters set to `other`'s values (a model of the same settings and dimensions).
+    pub(crate) fn take_weights(
+        &self,
+        other: &ReprModel,
+        nets: &[super::config::ReprNet],
+    ) -> Result<()> {
+        let theirs = other
+            .vars
+            .data()
+            .lock()
+            .expect("the other model's variables");
+        for (name, var) in self
+            .vars
+            .data()
+            .lock()
+            .expect("the model's variables")
+            .iter()
+        {
+            if nets.iter().any(|n| n.owns(name)) {
+                let from = theirs.get(name).ok_or_else(|| LearnError::Checkpoint {
+                    path: "(initial weights)".into(),
+                    why: format!("the other model has no parameter {name}"),
+                })?;
+                var.set(from.as_tensor())?;
+            }
+        }
+        Ok(())
+    }
+
     /// The trained networks of a checkpoint written by `ReprTrainer` (`tensors` with
     /// `model.*` names, `state` its `state_json()`), frozen for use.
     pub fn from_checkpoint(

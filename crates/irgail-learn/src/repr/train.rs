@@ -171,8 +171,15 @@ impl ReprTrainer {
         };
         let mut model = ReprModel::new(torch, dims, norm.clone(), &mut rng, dev)?;
         if cfg.init_seed_offset != 0 || cfg.init != ReprInit::Torch {
-            let mut init = Pcg32::seed_from_u64(seed.wrapping_add_signed(cfg.init_seed_offset));
-            model = ReprModel::new(cfg.clone(), dims, norm, &mut init, dev)?;
+            let from = |s: u64| {
+                let mut init = Pcg32::seed_from_u64(s);
+                ReprModel::new(cfg.clone(), dims, norm.clone(), &mut init, dev)
+            };
+            model = from(seed)?;
+            if cfg.init_seed_offset != 0 {
+                let other = from(seed.wrapping_add_signed(cfg.init_seed_offset))?;
+                model.take_weights(&other, &cfg.init_offset_nets)?;
+            }
         }
         let spec = MineSpec {
             hidden: &cfg.mine_hidden,
@@ -419,7 +426,7 @@ fn mine_robots(rows: MineRows, info: &DataInfo, train: &ReprData) -> Result<Opti
 
 #[cfg(test)]
 pub(crate) mod tests {
-    use super::super::config::{AdversaryCodes, HsicKernel};
+    use super::super::config::{AdversaryCodes, HsicKernel, ReprNet};
     use super::*;
     use candle_core::Tensor;
 
@@ -506,6 +513,54 @@ pub(crate) mod tests {
             weights(&trainer(2, -1).model.vars),
             weights(&one.model.vars)
         );
+    }
+
+    /// `init_offset_nets = [dec_s]` with `init_seed_offset = 1` on seed 1: the state decoder
+    /// starts from seed 2's weights, the other four networks from seed 1's, and MINE's
+    /// networks and the batches stay seed 1's; with no network named the settings are refused.
+    #[test]
+    fn init_offset_nets_swap_only_the_named_networks() {
+        let trainer = |seed, offset, nets: Vec<ReprNet>| {
+            let cfg = ReprConfig {
+                init_seed_offset: offset,
+                init_offset_nets: nets,
+                ..ReprConfig::default()
+            };
+            ReprTrainer::new(cfg, &two_robots(), seed, &Device::Cpu)
+        };
+        let mut mixed = trainer(1, 1, vec![ReprNet::DecS]).unwrap();
+        let mut one = trainer(1, 0, vec![]).unwrap();
+        let two = trainer(2, 0, ReprNet::ALL.to_vec()).unwrap();
+        let (w, w1, w2) = (
+            weights(&mixed.model.vars),
+            weights(&one.model.vars),
+            weights(&two.model.vars),
+        );
+        assert!(
+            w.keys().any(|k| k.starts_with("dec_s.")) && w.keys().any(|k| k.starts_with("dyn."))
+        );
+        for (name, value) in &w {
+            let (want, other) = if name.starts_with("dec_s.") {
+                (&w2, &w1)
+            } else {
+                (&w1, &w2)
+            };
+            assert_eq!(value, &want[name], "{name}");
+            // Every parameter but the dynamics' zero bias starts differently in the two seeds.
+            if name != "dyn.bias" {
+                assert_ne!(value, &other[name], "{name} differs between the seeds");
+            }
+        }
+        assert_eq!(weights(&mixed.mine_s.vars), weights(&one.mine_s.vars));
+        assert_eq!(mixed.draw_batch(8), one.draw_batch(8), "seed 1's batches");
+        // Naming all five is the whole offset.
+        let all = trainer(1, 1, ReprNet::ALL.to_vec()).unwrap();
+        assert_eq!(weights(&all.model.vars), w2);
+        let err = trainer(1, 1, vec![])
+            .err()
+            .expect("no network named")
+            .to_string();
+        assert!(err.contains("init_offset_nets"), "{err}");
     }
 
     /// `init = orthogonal`: the networks' weight matrices start with orthogonal rows or columns
