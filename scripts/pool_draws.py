@@ -2,7 +2,8 @@
 """Pool the runs of several experiments of one column (e.g. the table's targets and a held-out
 `--target-draw`): per mode and variant, the mean of each experiment and the mean ± standard
 error over all their runs, normalised per target and pooled (the paper's), and the same over
-both modes together (rows "both"). Each run's score is
+both modes together (rows "both"), and the pooled score's mean ± std over all runs (the
+convention of docs/table1.md's rows). Each run's score is
 the one its own experiment's references give, so experiments with other targets pool fairly.
 
     scripts/pool_draws.py DIR [DIR ...]   # e.g. docs/results/ab/idp_default_column docs/results/heldout/idp
@@ -49,6 +50,12 @@ def mean_se(x):
     return f"{statistics.fmean(x):.2f} ± {statistics.stdev(x) / len(x) ** 0.5:.2f}"
 
 
+def mean_std(x):
+    """Mean ± population std over runs: the convention of `irgail table` and docs/table1.md."""
+    x = scored(x)
+    return f"{statistics.fmean(x):.2f} ± {statistics.pstdev(x):.2f}" if x else "–"
+
+
 def main(dirs):
     if not dirs:
         sys.exit(__doc__)
@@ -56,7 +63,8 @@ def main(dirs):
     keys = sorted(set().union(*exps), key=lambda k: (MODES.index(k[0]), k[1]))
     names = [Path(d).name for d in dirs]
     head = ["mode", "variant"] + [f"{n} (target / pooled)" for n in names]
-    head += ["all: per target (mean ± se)", "all: pooled (mean ± se)", "runs"]
+    head += ["all: per target (mean ± se)", "all: pooled (mean ± se)"]
+    head += ["all: pooled (mean ± std, table1.md's)", "runs"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for k in keys:
@@ -70,7 +78,7 @@ def main(dirs):
             every_t += t
             every_p += p
             row.append(f"{mean(t)} / {mean(p)} ({len(t)})")
-        row += [mean_se(every_t), mean_se(every_p), str(len(every_p))]
+        row += [mean_se(every_t), mean_se(every_p), mean_std(every_p), str(len(every_p))]
         print("| " + " | ".join(row) + " |")
 
 
