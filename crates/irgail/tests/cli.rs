@@ -540,3 +540,53 @@ fn plan_overrides_and_expert_tries_reach_the_plan() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn expert_seed_offset_moves_the_experts_seeds_and_not_the_references() {
+    let dir = std::env::temp_dir().join(format!("irgail-cli-offset-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let setup = [
+        "experiment",
+        "--robot",
+        "inverted_pendulum",
+        "--budget",
+        "smoke",
+        "--seeds",
+        "1",
+        "--set",
+        "plan.expert_steps=2048",
+        "--set",
+        "expert.seed_offset=5000",
+        "--out",
+        d,
+        "--quiet",
+    ];
+    let o = irgail(&[&setup[..], &["--plan"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let seed = |job: &str, sub: &str| -> u64 {
+        let o = irgail(&["experiment", "--out", d, "--quiet", "--job", job]);
+        assert!(o.status.success(), "{job}: {}", stderr(&o));
+        let run: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(sub).join("run.json")).unwrap())
+                .unwrap();
+        run["seed"].as_u64().unwrap()
+    };
+    assert_eq!(seed("expert_1", "experts/expert_1"), 5101);
+    assert_eq!(seed("target_expert_int_0", "references/int_0"), 300);
+    // Another offset is another experiment: the folder refuses it.
+    let other = [&setup[..], &["--set", "expert.seed_offset=7", "--plan"]].concat();
+    fails_with(&other, "seed_offset");
+    let too_big = [
+        "experiment",
+        "--robot",
+        "inverted_pendulum",
+        "--set",
+        "expert.seed_offset=1000000001",
+        "--out",
+        d,
+        "--plan",
+    ];
+    fails_with(&too_big, "expert.seed_offset=1000000001: must be 0 to 1000000000");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -54,7 +54,7 @@ impl Stage {
 /// What a job does.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Work {
-    /// Expert `i` on the training robot `i` (seed 100 + i).
+    /// Expert `i` on the training robot `i` (seed 100 + i + `expert.seed_offset`).
     Expert(usize),
     /// The reference expert of target `t` of `mode` (seed 300 + k, k counting the targets).
     TargetExpert(Mode, usize, u64),
@@ -290,7 +290,7 @@ pub fn run_job(
         Work::Expert(i) => expert(
             s,
             &s.experts[*i],
-            100 + *i as u64,
+            s.settings.expert.expert_seed(*i),
             &expert_dir(out, *i),
             quiet,
             overall,

@@ -7,7 +7,8 @@
 //!    robots and targets (sampled with fixed seeds: experts 7000 in B, interpolation targets
 //!    7001 in B, extrapolation targets 7002 outside B and spread over directions; `--target-draw N`:
 //!    7001 + 2N and 7002 + 2N, held-out targets; or named with `--targets`);
-//! 2. `experts/expert_<i>/`: PPO experts on the true reward (`train-expert`, seeds 100 + i);
+//! 2. `experts/expert_<i>/`: PPO experts on the true reward (`train-expert`, seeds 100 + i,
+//!    plus `--set expert.seed_offset`);
 //! 3. `references/<mode>_<t>/`: a PPO expert on each target robot with the true reward, the
 //!    experts' budget and preset (seed 300 + k): the per-target reference score;
 //! 4. `data/`: demonstrations, representation data and TPIL negatives (`collect`, seed 0);

@@ -219,18 +219,39 @@ impl Default for ImitateSettings {
     }
 }
 
-/// The `expert.*` settings (experts and per-target reference experts alike).
+/// The `expert.*` settings (`tries`: experts and per-target reference experts alike;
+/// `seed_offset`: the experts only).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExpertSettings {
     /// PPO seeds per expert; the one with the best deterministic return on its own robot is
     /// kept (`crate::best_of`). 1: one seed, as the paper.
     pub tries: usize,
+    /// Added to the demonstrating experts' PPO seeds (100 + i + offset), so that one host can
+    /// sample other sets of experts and demonstrations on the same robots; the per-target
+    /// reference experts keep theirs (300 + k), so scores stay comparable across offsets.
+    /// Missing in older experiments: 0.
+    #[serde(default)]
+    pub seed_offset: u64,
 }
+
+/// The largest `expert.seed_offset`: the seeds stay far from overflowing with
+/// `expert.tries`' steps of 1000.
+pub const MAX_EXPERT_SEED_OFFSET: u64 = 1_000_000_000;
 
 impl Default for ExpertSettings {
     fn default() -> Self {
-        Self { tries: 1 }
+        Self {
+            tries: 1,
+            seed_offset: 0,
+        }
+    }
+}
+
+impl ExpertSettings {
+    /// The PPO seed of demonstrating expert `i`.
+    pub fn expert_seed(&self, i: usize) -> u64 {
+        100 + i as u64 + self.seed_offset
     }
 }
 
@@ -327,6 +348,12 @@ impl Settings {
             "expert",
         )?;
         check_tries("expert.tries", expert.tries, "PPO seeds per expert")?;
+        if expert.seed_offset > MAX_EXPERT_SEED_OFFSET {
+            bail!(
+                "--set expert.seed_offset={}: must be 0 to {MAX_EXPERT_SEED_OFFSET}",
+                expert.seed_offset
+            );
+        }
         let repr_choice = crate::overrides::apply(
             &ReprTrySettings::default(),
             &repr_choice,
