@@ -587,6 +587,9 @@ fn expert_seed_offset_moves_the_experts_seeds_and_not_the_references() {
         d,
         "--plan",
     ];
-    fails_with(&too_big, "expert.seed_offset=1000000001: must be 0 to 1000000000");
+    fails_with(
+        &too_big,
+        "expert.seed_offset=1000000001: must be 0 to 1000000000",
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
