@@ -468,27 +468,41 @@ fn table_fills_a_column_from_an_arm_with_the_same_references() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A smoke-budget pendulum experiment with one seed: the start of the tests' command lines.
+const SMOKE_PENDULUM: [&str; 7] = [
+    "experiment",
+    "--robot",
+    "inverted_pendulum",
+    "--budget",
+    "smoke",
+    "--seeds",
+    "1",
+];
+
+/// An empty temporary folder named after `name` and this process.
+fn fresh_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("irgail-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
 #[test]
 fn plan_overrides_and_expert_tries_reach_the_plan() {
-    let dir = std::env::temp_dir().join(format!("irgail-cli-plan-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("plan");
     let d = dir.to_str().unwrap();
     let args = [
-        "experiment",
-        "--robot",
-        "inverted_pendulum",
-        "--budget",
-        "smoke",
-        "--seeds",
-        "1",
-        "--set",
-        "plan.imitation_steps=12345",
-        "--set",
-        "expert.tries=2",
-        "--out",
-        d,
-        "--plan",
-    ];
+        &SMOKE_PENDULUM[..],
+        &[
+            "--set",
+            "plan.imitation_steps=12345",
+            "--set",
+            "expert.tries=2",
+            "--out",
+            d,
+            "--plan",
+        ],
+    ]
+    .concat();
     let o = irgail(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let plan: serde_json::Value =
@@ -543,25 +557,21 @@ fn plan_overrides_and_expert_tries_reach_the_plan() {
 
 #[test]
 fn expert_seed_offset_moves_the_experts_seeds_and_not_the_references() {
-    let dir = std::env::temp_dir().join(format!("irgail-cli-offset-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("offset");
     let d = dir.to_str().unwrap();
     let setup = [
-        "experiment",
-        "--robot",
-        "inverted_pendulum",
-        "--budget",
-        "smoke",
-        "--seeds",
-        "1",
-        "--set",
-        "plan.expert_steps=2048",
-        "--set",
-        "expert.seed_offset=5000",
-        "--out",
-        d,
-        "--quiet",
-    ];
+        &SMOKE_PENDULUM[..],
+        &[
+            "--set",
+            "plan.expert_steps=2048",
+            "--set",
+            "expert.seed_offset=5000",
+            "--out",
+            d,
+            "--quiet",
+        ],
+    ]
+    .concat();
     let o = irgail(&[&setup[..], &["--plan"]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
     let seed = |job: &str, sub: &str| -> u64 {
