@@ -6,7 +6,7 @@ both modes together (rows "both"), and the pooled score's mean ± std over all r
 convention of docs/table1.md's rows). Each run's score is
 the one its own experiment's references give, so experiments with other targets pool fairly.
 
-    scripts/pool_draws.py DIR [DIR ...]   # e.g. docs/results/ab/idp_default_column docs/results/heldout/idp
+    scripts/pool_draws.py [--digits N] DIR [DIR ...]   # N decimals (default 2); e.g. docs/results/ab/idp_default_column docs/results/heldout/idp
 """
 import json
 import statistics
@@ -38,22 +38,28 @@ def scored(x):
     return [v for v in x if v is not None]
 
 
+DIGITS = 2
+
+
 def mean(x):
     x = scored(x)
-    return f"{statistics.fmean(x):.2f}" if x else "–"
+    return f"{statistics.fmean(x):.{DIGITS}f}" if x else "–"
 
 
 def mean_se(x):
     x = scored(x)
     if len(x) < 2:
-        return f"{x[0]:.2f}" if x else "–"
-    return f"{statistics.fmean(x):.2f} ± {statistics.stdev(x) / len(x) ** 0.5:.2f}"
+        return f"{x[0]:.{DIGITS}f}" if x else "–"
+    se = statistics.stdev(x) / len(x) ** 0.5
+    return f"{statistics.fmean(x):.{DIGITS}f} ± {se:.{DIGITS}f}"
 
 
 def mean_std(x):
     """Mean ± population std over runs: the convention of `irgail table` and docs/table1.md."""
     x = scored(x)
-    return f"{statistics.fmean(x):.2f} ± {statistics.pstdev(x):.2f}" if x else "–"
+    if not x:
+        return "–"
+    return f"{statistics.fmean(x):.{DIGITS}f} ± {statistics.pstdev(x):.{DIGITS}f}"
 
 
 def main(dirs):
@@ -83,4 +89,10 @@ def main(dirs):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    args = sys.argv[1:]
+    if args[:1] == ["--digits"]:
+        if len(args) < 2 or not args[1].isdigit():
+            sys.exit("--digits needs a whole number of decimals, e.g. --digits 3")
+        DIGITS = int(args[1])
+        args = args[2:]
+    main(args)
