@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Single IR-GAIL runs made outside an experiment (`scripts/imitate_one.sh` into
 DIAG/<mode>_<t>_s<seed>) scored like the experiment's own runs: per target normalised
-return against the experiment's references, and the early-fall share (returns under 935),
-beside the experiment's GAIL, TPIL and IR-GAIL on the same targets and seeds.
+return against the experiment's references, and the early-fall share (returns under
+`falls.py`'s EARLY), beside the experiment's GAIL, TPIL and IR-GAIL on the same targets and
+seeds (EXPERIMENT: an experiment folder or its compact copy).
 
     scripts/diag_cells.py EXPERIMENT DIAG [--json OUT]
     e.g. scripts/diag_cells.py runs/heldout/idp_d12 runs/diag/encact_d12
@@ -12,8 +13,10 @@ import statistics as st
 import sys
 from pathlib import Path
 
-MODES = {"int": ("interpolation", "random_interpolation", "target_expert_interpolation"),
-         "ext": ("extrapolation", "random_extrapolation", "target_expert_extrapolation")}
+from falls import EARLY
+from matched_returns import runs as experiment_runs
+
+MODES = {"int": "interpolation", "ext": "extrapolation"}
 
 
 def main(args):
@@ -21,6 +24,7 @@ def main(args):
         sys.exit(__doc__)
     exp, diag = Path(args[0]), Path(args[1])
     ref = json.loads((exp / "reference.json").read_text())
+    theirs = experiment_runs(exp)
     runs = sorted(p for p in diag.iterdir() if (p / "result.json").exists())
     if not runs:
         sys.exit(f"{diag}: no finished runs")
@@ -29,15 +33,15 @@ def main(args):
     for p in runs:
         key, t, s = p.name.split("_")
         t, s = int(t), int(s.lstrip("s"))
-        _, lo_key, hi_key = MODES[key]
-        lo, hi = ref[lo_key][t], ref[hi_key][t]
+        lo = ref[f"random_{MODES[key]}"][t]
+        hi = ref[f"target_expert_{MODES[key]}"][t]
         arms = {"diag": p}
         for v in ["gail", "tpil", "irgail"]:
-            arms[v] = exp / "runs" / f"{key}_{t}" / v / f"seed_{s}"
+            arms[v] = theirs[(key, t, v, s)]
         for arm, d in arms.items():
             returns = json.loads((d / "result.json").read_text())["returns"]
             score = (st.mean(returns) - lo) / (hi - lo)
-            falls = sum(r < 935 for r in returns)
+            falls = sum(r < EARLY for r in returns)
             c = cells.setdefault((key, arm), [[], 0, 0])
             c[0].append(score)
             c[1] += falls

@@ -20,6 +20,15 @@ import statistics as st
 from pathlib import Path
 
 
+def final_accuracy(run: Path) -> float:
+    """½(disc_expert_accuracy + disc_agent_accuracy) averaged over the last 10 rows of the run's
+    progress.csv: the score `imitate.tries` keeps the lowest of (`imitation_tries.rs`)."""
+    last = list(csv.DictReader(open(run / "progress.csv")))[-10:]
+    return st.mean(
+        (float(r["disc_expert_accuracy"]) + float(r["disc_agent_accuracy"])) / 2 for r in last
+    )
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("folders", nargs="+", type=Path)
@@ -32,10 +41,7 @@ def main():
         accs = []
         for res in sorted(folder.glob(f"runs/{a.mode or ''}*/{a.variant}/seed_*/result.json")):
             ret = json.loads(res.read_text())["return_mean"]
-            last = list(csv.DictReader(open(res.parent / "progress.csv")))[-10:]
-            acc = st.mean(
-                (float(r["disc_expert_accuracy"]) + float(r["disc_agent_accuracy"])) / 2 for r in last
-            )
+            acc = final_accuracy(res.parent)
             rows.append((acc, ret))
             accs.append(acc)
             by_target.setdefault((folder, res.parent.parent.parent.name), []).append((acc, ret))

@@ -21,12 +21,11 @@ mkdir -p "$(dirname "$out")"
     --data "$exp/data" --repr "$exp/repr/full/seed_$r" --steps 600000 --seed "$s" --out "$out" \
     --set train_horizon=200 --disc updates=40 --disc reward_samples=8 --eval-episodes 100 \
     --quiet "$@" > "$out.log" 2>&1
-python3 - "$out" <<'PY'
-import csv, json, statistics, sys
-out = sys.argv[1]
-returns = json.load(open(f"{out}/result.json"))["returns"]
-rows = list(csv.DictReader(open(f"{out}/progress.csv")))[-10:]
-score = statistics.mean(
-    0.5 * (float(r["disc_expert_accuracy"]) + float(r["disc_agent_accuracy"])) for r in rows)
-print(f"{out} return {statistics.mean(returns):.1f} confusion {score:.3f}")
+PYTHONPATH="$(dirname "$0")" python3 - "$out" <<'PY'
+import json, statistics, sys
+from pathlib import Path
+from disc_accuracy_vs_return import final_accuracy
+out = Path(sys.argv[1])
+returns = json.loads((out / "result.json").read_text())["returns"]
+print(f"{out} return {statistics.mean(returns):.1f} confusion {final_accuracy(out):.3f}")
 PY

@@ -588,15 +588,16 @@ fn expert_seed_offset_moves_the_experts_seeds_and_not_the_references() {
     let other = [&setup[..], &["--set", "expert.seed_offset=7", "--plan"]].concat();
     fails_with(&other, "seed_offset");
     let too_big = [
-        "experiment",
-        "--robot",
-        "inverted_pendulum",
-        "--set",
-        "expert.seed_offset=1000000001",
-        "--out",
-        d,
-        "--plan",
-    ];
+        &SMOKE_PENDULUM[..],
+        &[
+            "--set",
+            "expert.seed_offset=1000000001",
+            "--out",
+            d,
+            "--plan",
+        ],
+    ]
+    .concat();
     fails_with(
         &too_big,
         "expert.seed_offset=1000000001: must be 0 to 1000000000",
