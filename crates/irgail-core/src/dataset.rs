@@ -158,6 +158,24 @@ impl Transitions {
         self.robot.push(robot);
     }
 
+    /// The rows `keep(i)` accepts, in order (ids unchanged).
+    pub fn select(&self, keep: impl Fn(usize) -> bool) -> Transitions {
+        let mut out = Transitions::new(self.obs_dim, self.act_dim, self.cfg_dim);
+        let (o, a, c) = (self.obs_dim, self.act_dim, self.cfg_dim);
+        for i in (0..self.len()).filter(|&i| keep(i)) {
+            out.s.extend_from_slice(&self.s[i * o..(i + 1) * o]);
+            out.a.extend_from_slice(&self.a[i * a..(i + 1) * a]);
+            out.s_next.extend_from_slice(&self.s_next[i * o..(i + 1) * o]);
+            out.c.extend_from_slice(&self.c[i * c..(i + 1) * c]);
+            out.reward.push(self.reward[i]);
+            out.terminated.push(self.terminated[i]);
+            out.truncated.push(self.truncated[i]);
+            out.episode.push(self.episode[i]);
+            out.robot.push(self.robot[i]);
+        }
+        out
+    }
+
     /// Appends all of `other` (same dimensions), shifting its episode and robot ids.
     pub fn extend(&mut self, other: &Transitions, episode_offset: u32, robot_offset: u32) {
         assert_eq!(
@@ -460,6 +478,23 @@ mod tests {
             code_version: "test".into(),
         };
         (t, h)
+    }
+
+    /// The third row alone keeps its own numbers and ids; the first two keep theirs.
+    #[test]
+    fn select_keeps_the_chosen_rows_whole() {
+        let (t, _) = sample();
+        let last = t.select(|i| i == 2);
+        assert_eq!(last.s, vec![0.0, 0.0]);
+        assert_eq!((last.a.clone(), last.s_next.clone()), (vec![0.1], vec![0.1, 0.1]));
+        assert_eq!(last.c, vec![2.0, 0.5]);
+        assert_eq!((last.episode.clone(), last.robot.clone()), (vec![1], vec![1]));
+        assert_eq!((last.terminated[0], last.truncated[0], last.reward[0]), (false, true, 0.0));
+        let first = t.select(|i| t.episode[i] == 0);
+        assert_eq!(first.len(), 2);
+        assert_eq!(first.s, vec![0.1, 0.2, 0.2, 0.3]);
+        assert_eq!(first.reward, vec![1.0, 0.5]);
+        assert!(t.select(|_| false).is_empty());
     }
 
     #[test]

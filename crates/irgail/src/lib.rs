@@ -18,6 +18,7 @@ pub mod plot;
 pub mod progress;
 pub mod replay;
 pub mod repr_tries;
+pub mod separate;
 pub mod table;
 pub mod train_expert;
 pub mod train_repr;

@@ -6,8 +6,8 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use irgail::{
-    bench_env, bench_repr, collect, demo, evaluate, experiment, figures, imitate, replay, table,
-    train_expert, train_repr, RobotArgs,
+    bench_env, bench_repr, collect, demo, evaluate, experiment, figures, imitate, replay, separate,
+    table, train_expert, train_repr, RobotArgs,
 };
 use irgail_robots::{Family, ObsMode, RobotConfig};
 
@@ -59,6 +59,9 @@ enum Command {
     Figure(figures::FigureCommand),
     /// A Markdown + PNG report of an experiment: table, curves, latent and coupling figures, settings.
     Report(figures::ReportArgs),
+    /// How well a fresh discriminator tells two datasets apart on raw features or a
+    /// representation's codes (a diagnostic of what the codes keep).
+    Separate(separate::SeparateArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -99,6 +102,7 @@ fn main() {
         Command::Render(a) => figures::render_cmd::run(&a),
         Command::Figure(c) => figures::run(&c),
         Command::Report(a) => figures::report(&a),
+        Command::Separate(a) => separate::run(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
         Command::Bench(BenchCommand::Repr(a)) => bench_repr::run(&a),
     };
