@@ -165,7 +165,8 @@ impl Transitions {
         for i in (0..self.len()).filter(|&i| keep(i)) {
             out.s.extend_from_slice(&self.s[i * o..(i + 1) * o]);
             out.a.extend_from_slice(&self.a[i * a..(i + 1) * a]);
-            out.s_next.extend_from_slice(&self.s_next[i * o..(i + 1) * o]);
+            out.s_next
+                .extend_from_slice(&self.s_next[i * o..(i + 1) * o]);
             out.c.extend_from_slice(&self.c[i * c..(i + 1) * c]);
             out.reward.push(self.reward[i]);
             out.terminated.push(self.terminated[i]);
@@ -486,10 +487,19 @@ mod tests {
         let (t, _) = sample();
         let last = t.select(|i| i == 2);
         assert_eq!(last.s, vec![0.0, 0.0]);
-        assert_eq!((last.a.clone(), last.s_next.clone()), (vec![0.1], vec![0.1, 0.1]));
+        assert_eq!(
+            (last.a.clone(), last.s_next.clone()),
+            (vec![0.1], vec![0.1, 0.1])
+        );
         assert_eq!(last.c, vec![2.0, 0.5]);
-        assert_eq!((last.episode.clone(), last.robot.clone()), (vec![1], vec![1]));
-        assert_eq!((last.terminated[0], last.truncated[0], last.reward[0]), (false, true, 0.0));
+        assert_eq!(
+            (last.episode.clone(), last.robot.clone()),
+            (vec![1], vec![1])
+        );
+        assert_eq!(
+            (last.terminated[0], last.truncated[0], last.reward[0]),
+            (false, true, 0.0)
+        );
         let first = t.select(|i| t.episode[i] == 0);
         assert_eq!(first.len(), 2);
         assert_eq!(first.s, vec![0.1, 0.2, 0.2, 0.3]);
