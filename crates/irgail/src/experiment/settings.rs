@@ -78,6 +78,7 @@ impl Protocol {
             Protocol::Ours => ours
                 .iter()
                 .chain(ours_aligned(family))
+                .chain(ours_recon(family))
                 .chain(ours_ppo(family))
                 .map(|l| l.to_string())
                 .collect(),
@@ -101,6 +102,18 @@ fn ours_aligned(family: Family) -> &'static [&'static str] {
             "repr.prune_snr=0.1",
             "repr.prune_refit_steps=2000",
         ],
+        _ => &[],
+    }
+}
+
+/// The state reconstruction weight of `ours` per family. On IDPend 5 (`repr.lambda_recon=5`;
+/// since 2026-12-25): at weight 1 one posterior sample of z_s keeps only 0.41–0.66 of the
+/// balanced poles' angles (held-out probe R², `irgail separate`), and with 5 IR-GAIL's
+/// interpolation rose on all four AVX-512 held-out draws in an exact A/B (docs/results.md,
+/// "Five times the state reconstruction weight on IDPend").
+fn ours_recon(family: Family) -> &'static [&'static str] {
+    match family {
+        Family::InvertedDoublePendulum => &["repr.lambda_recon=5"],
         _ => &[],
     }
 }
@@ -661,6 +674,37 @@ mod tests {
         .unwrap();
         let cfg = crate::train_repr::config(&off.repr).unwrap();
         assert!(!cfg.align_robots && cfg.prune_snr == 0.0);
+    }
+
+    #[test]
+    fn ours_weighs_the_state_reconstruction_five_times_on_idpend_only() {
+        let weight = |protocol, family, sets: &[String]| {
+            let lines = Settings::new(protocol, family, sets).unwrap().repr;
+            crate::train_repr::config(&lines).unwrap().lambda_recon
+        };
+        assert_eq!(
+            weight(Protocol::Ours, Family::InvertedDoublePendulum, &[]),
+            5.0
+        );
+        for family in [
+            Family::InvertedPendulum,
+            Family::Swimmer,
+            Family::Hopper,
+            Family::Walker2d,
+            Family::HalfCheetah,
+        ] {
+            assert_eq!(weight(Protocol::Ours, family, &[]), 1.0, "{family:?}");
+        }
+        assert_eq!(
+            weight(Protocol::Paper, Family::InvertedDoublePendulum, &[]),
+            1.0
+        );
+        // The user's --set comes after the family's line.
+        let back = ["repr.lambda_recon=1".to_string()];
+        assert_eq!(
+            weight(Protocol::Ours, Family::InvertedDoublePendulum, &back),
+            1.0
+        );
     }
 
     #[test]
