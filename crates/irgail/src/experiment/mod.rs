@@ -956,7 +956,8 @@ mod tests {
     fn a_folder_from_an_older_default_resumes_with_lines_restoring_its_values() {
         let (out, args) = idp_folder("old_default");
         let (_, made) = prepare(&args(&[])).unwrap();
-        // What `ours` wrote for IDPend before e9b1f3b: no alignment, no pruning.
+        // What `ours` wrote for IDPend before e9b1f3b: no alignment, no pruning (and the
+        // state reconstruction weight 1, before 318e1f36).
         let path = out.join("experiment.json");
         let mut old: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
@@ -971,6 +972,7 @@ mod tests {
             "repr.align_scale=true",
             "repr.prune_snr=0",
             "repr.prune_refit_steps=0",
+            "repr.lambda_recon=1",
         ];
         let (_, resumed) = prepare(&args(&restore)).unwrap();
         assert_eq!(resumed.settings.repr, before, "the folder's record is kept");
