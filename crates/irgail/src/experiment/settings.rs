@@ -34,7 +34,8 @@ pub enum Protocol {
     /// those (since 2026-12-20). On IDPend and Hopper also the codes shifted per robot and
     /// pruned at a signal-to-noise ratio of 0.1 (`ours_aligned`; since 2026-12-21): it meets
     /// the invariance goal there. On IDPend every PPO run (experts, references, learners) cuts
-    /// its training episodes at 200 steps (`ours_ppo`; since 2026-12-22). The 40 steps hold on
+    /// its training episodes at 200 steps (`ours_ppo`; since 2026-12-22), and its state
+    /// reconstruction weight is 5 (`ours_recon`; since 2026-12-25). The 40 steps hold on
     /// IDPend too (its 10 steps lost the
     /// table's extrapolation: docs/results.md, "Draw 2 chooses, draw 3 tests"). Elsewhere not
     /// the pruning of the codes' dead dimensions (`repr.prune_snr`): it makes the means
