@@ -105,7 +105,8 @@ pub struct StateKept {
     pub r2_from_sample: Vec<Option<f64>>,
     /// R² of each observation component from the posterior mean.
     pub r2_from_mean: Vec<Option<f64>>,
-    /// Var(μ_d) / E[σ_d²] of each state-code dimension on these rows.
+    /// Var(μ_d) / E[σ_d²] of each state-code dimension on these rows (`repr::active::snr`;
+    /// +∞, printed as null, where E[σ_d²] = 0).
     pub snr: Vec<f64>,
 }
 
@@ -126,22 +127,6 @@ fn state_kept(
         .zip(&sd)
         .map(|(m, s)| m + s * <StandardNormal as Distribution<f32>>::sample(&StandardNormal, rng))
         .collect();
-    let n = t.len() as f64;
-    let snr = (0..z)
-        .map(|d| {
-            let col = || mu.iter().skip(d).step_by(z).map(|&v| v as f64);
-            let mean = col().sum::<f64>() / n;
-            let var = col().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-            let noise = sd
-                .iter()
-                .skip(d)
-                .step_by(z)
-                .map(|&v| (v as f64).powi(2))
-                .sum::<f64>()
-                / n;
-            var / noise.max(1e-12)
-        })
-        .collect();
     // The probe's targets standardised on these rows, so that a component that barely moves
     // here (cos θ of a balanced pole) is fitted at the scale it has.
     let s = irgail_learn::repr::model::Standardizer::fit(&t.s, t.obs_dim).apply(&t.s);
@@ -150,7 +135,7 @@ fn state_kept(
         rows: t.len(),
         r2_from_sample: probe_r2_per_dim(&sample, z, &s, t.obs_dim, seed)?,
         r2_from_mean: probe_r2_per_dim(&mu, z, &s, t.obs_dim, seed)?,
-        snr,
+        snr: irgail_learn::repr::active::snr(&mu, &sd, z),
     })
 }
 
