@@ -1108,31 +1108,43 @@ mod tests {
         let _ = std::fs::remove_dir_all(&out);
     }
 
-    /// IDPend's state reconstruction weight is 5 since 2026-12-25: a folder made before (no
-    /// `lambda_recon` line) is refused naming `settings.repr`, and resumes with
-    /// `--set repr.lambda_recon=1`.
+    /// IDPend's state reconstruction weight is 10 since 2026-12-25 (5 from 318e1f36, 1 before):
+    /// a folder made with either earlier weight (no `lambda_recon` line, or `lambda_recon=5`)
+    /// is refused naming `settings.repr`, and resumes with `--set repr.lambda_recon=` its weight.
     #[test]
     fn an_idpend_folder_from_before_the_reconstruction_weight_resumes_with_its_line() {
-        let (out, args) = idp_folder("recon");
-        let (_, made) = prepare(&args(&[])).unwrap();
-        assert!(made.settings.repr.contains(&"lambda_recon=5".to_string()));
-        let path = out.join("experiment.json");
-        let mut old: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-        let before: Vec<&String> = made
-            .settings
-            .repr
-            .iter()
-            .filter(|l| l.as_str() != "lambda_recon=5")
-            .collect();
-        old["settings"]["repr"] = serde_json::json!(before);
-        std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
-        let e = prepare(&args(&[])).unwrap_err().to_string();
-        assert!(e.contains("settings.repr"), "{e}");
-        let (_, resumed) = prepare(&args(&["repr.lambda_recon=1"])).unwrap();
-        let cfg = crate::train_repr::config(&resumed.settings.repr).unwrap();
-        assert_eq!(cfg.lambda_recon, 1.0);
-        let _ = std::fs::remove_dir_all(&out);
+        for (name, line, weight) in [
+            ("recon1", None, 1.0),
+            ("recon5", Some("lambda_recon=5"), 5.0),
+        ] {
+            let (out, args) = idp_folder(name);
+            let (_, made) = prepare(&args(&[])).unwrap();
+            assert!(made.settings.repr.contains(&"lambda_recon=10".to_string()));
+            let path = out.join("experiment.json");
+            let mut old: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            let mut before: Vec<String> = made
+                .settings
+                .repr
+                .iter()
+                .filter(|l| l.as_str() != "lambda_recon=10")
+                .cloned()
+                .collect();
+            before.extend(line.map(String::from));
+            old["settings"]["repr"] = serde_json::json!(before);
+            std::fs::write(&path, serde_json::to_string(&old).unwrap()).unwrap();
+            let e = prepare(&args(&[])).unwrap_err().to_string();
+            assert!(e.contains("settings.repr"), "{name}: {e}");
+            let restore = format!("repr.lambda_recon={weight}");
+            let (_, resumed) = prepare(&args(&[restore.as_str()])).unwrap();
+            let cfg = crate::train_repr::config(&resumed.settings.repr).unwrap();
+            assert_eq!(cfg.lambda_recon, weight, "{name}");
+            assert_eq!(
+                resumed.settings.repr, before,
+                "{name}: the folder's record is kept"
+            );
+            let _ = std::fs::remove_dir_all(&out);
+        }
     }
 
     /// `imitate.latent_reward_samples` reaches only the variants that read the codes (8 in

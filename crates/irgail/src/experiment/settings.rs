@@ -35,9 +35,9 @@ pub enum Protocol {
     /// pruned at a signal-to-noise ratio of 0.1 (`ours_aligned`; since 2026-12-21): it meets
     /// the invariance goal there. On IDPend every PPO run (experts, references, learners) cuts
     /// its training episodes at 200 steps (`ours_ppo`; since 2026-12-22), and its state
-    /// reconstruction weight is 5 (`ours_recon`; since 2026-12-25). The 40 steps hold on
-    /// IDPend too (its 10 steps lost the
-    /// table's extrapolation: docs/results.md, "Draw 2 chooses, draw 3 tests"). Elsewhere not
+    /// reconstruction weight is 10 (`ours_recon`; 5 from 318e1f36, both 2026-12-25). The 40
+    /// steps hold on IDPend too (its 10 steps lost the table's extrapolation: docs/results.md,
+    /// "Draw 2 chooses, draw 3 tests"; 20 did not pass on draws 12–16). Elsewhere not
     /// the pruning of the codes' dead dimensions (`repr.prune_snr`): it makes the means
     /// invariant, but IR-GAIL imitated a little worse with it in all six cells measured at 0.01
     /// (docs/results.md, "Pruning the codes' dead dimensions"; the default at a3d58d0 only).
@@ -107,14 +107,15 @@ fn ours_aligned(family: Family) -> &'static [&'static str] {
     }
 }
 
-/// The state reconstruction weight of `ours` per family. On IDPend 5 (`repr.lambda_recon=5`;
-/// since 2026-12-25): at weight 1 one posterior sample of z_s keeps only 0.41–0.66 of the
-/// balanced poles' angles (held-out probe R², `irgail separate`), and with 5 IR-GAIL's
-/// interpolation rose on all four AVX-512 held-out draws in an exact A/B (docs/results.md,
-/// "Five times the state reconstruction weight on IDPend").
+/// The state reconstruction weight of `ours` per family. On IDPend 10 (`repr.lambda_recon=10`;
+/// 5 from 318e1f36, 1 before, both 2026-12-25): at weight 1 one posterior sample of z_s keeps
+/// only 0.41–0.66 of the balanced poles' angles (held-out probe R², `irgail separate`); with
+/// 5 IR-GAIL's interpolation rose on all four AVX-512 held-out draws in an exact A/B, and 10
+/// against 5 passed a second one on draws 12–16 (docs/results.md, "Five times the state
+/// reconstruction weight on IDPend" and "Ten times the state reconstruction weight").
 fn ours_recon(family: Family) -> &'static [&'static str] {
     match family {
-        Family::InvertedDoublePendulum => &["repr.lambda_recon=5"],
+        Family::InvertedDoublePendulum => &["repr.lambda_recon=10"],
         _ => &[],
     }
 }
@@ -678,14 +679,14 @@ mod tests {
     }
 
     #[test]
-    fn ours_weighs_the_state_reconstruction_five_times_on_idpend_only() {
+    fn ours_weighs_the_state_reconstruction_ten_times_on_idpend_only() {
         let weight = |protocol, family, sets: &[String]| {
             let lines = Settings::new(protocol, family, sets).unwrap().repr;
             crate::train_repr::config(&lines).unwrap().lambda_recon
         };
         assert_eq!(
             weight(Protocol::Ours, Family::InvertedDoublePendulum, &[]),
-            5.0
+            10.0
         );
         for family in [
             Family::InvertedPendulum,
