@@ -107,10 +107,10 @@ fn ours_aligned(family: Family) -> &'static [&'static str] {
     }
 }
 
-/// The state reconstruction weight of `ours` per family. On IDPend 10 (`repr.lambda_recon=10`;
-/// 5 from 318e1f36, 1 before, both 2026-12-25): at weight 1 one posterior sample of z_s keeps
-/// only 0.41–0.66 of the balanced poles' angles (held-out probe R², `irgail separate`); with
-/// 5 IR-GAIL's interpolation rose on all four AVX-512 held-out draws in an exact A/B, and 10
+/// The state reconstruction weight of `ours` per family. On IDPend 10 (`repr.lambda_recon=10`,
+/// since 57c1f440; 5 from 318e1f36; both 2026-12-25): at weight 1 one posterior sample of z_s
+/// keeps only 0.41–0.66 of the balanced poles' angles (held-out probe R², `irgail separate`);
+/// with 5 IR-GAIL's interpolation rose on all four AVX-512 held-out draws in an exact A/B, and 10
 /// against 5 passed a second one on draws 12–16 (docs/results.md, "Five times the state
 /// reconstruction weight on IDPend" and "Ten times the state reconstruction weight").
 fn ours_recon(family: Family) -> &'static [&'static str] {
