@@ -8,6 +8,10 @@ on the target than the demonstrators did on their own robots; one far above it m
 target's own expert is weak.
 
     scripts/demo_ceiling.py DIR [DIR ...]   # experiment folders or their compact copies
+    scripts/demo_ceiling.py --pool DIR[:v1,v2] ...   # pooled over folders (draws): per mode the
+        mean ceiling, each variant's mean per-target score and the share of its runs above their
+        target's ceiling; `:v1,v2` takes only those variants from that folder, so one draw's
+        baselines and another arm's IR-GAIL can be pooled side by side
 """
 import json
 import statistics
@@ -51,9 +55,59 @@ def report(d):
     print()
 
 
+def ceilings_of(ref, mode):
+    r_demo = ref["expert_return"]
+    pairs = zip(ref[f"target_expert_{mode}"], ref[f"random_{mode}"])
+    return [(r_demo - a) / (e - a) for e, a in pairs]
+
+
+def pool(args):
+    ceil = {m: [] for m in MODES}
+    scores = {}  # (variant, mode) -> [(score, ceiling)]
+    demo_falls = set()
+    for arg in args:
+        d, _, only = arg.partition(":")
+        res = json.loads((Path(d) / "results.json").read_text())
+        ref = res["reference"]
+        returns = ref.get("expert_returns", [])
+        demo_falls.add((sum(r < 1000 for r in returns), len(returns), round(ref["expert_return"], 1)))
+        wanted = set(only.split(",")) if only else None
+        for mode in MODES:
+            cs = ceilings_of(ref, mode)
+            ceil[mode].append((d, cs))
+            for r in res["runs"]:
+                if r["mode"] != mode or (wanted and r["variant"] not in wanted):
+                    continue
+                scores.setdefault((r["variant"], mode), []).append((r["normalized_target"], cs[r["target"]]))
+    for falls, n, r_demo in sorted(demo_falls):
+        print(f"demonstrations: {falls} of {n} under 1000, pooled return {r_demo}")
+    print()
+    variants = sorted({v for v, _ in scores}, key=lambda v: (v not in ORDER, ORDER.index(v) if v in ORDER else 0, v))
+    print("| mode | mean ceiling (targets) | " + " | ".join(f"{v} per target (above ceiling)" for v in variants) + " |")
+    print("|---|---|" + "---|" * len(variants))
+    for mode in MODES:
+        # one ceiling per target per distinct draw (folders of one draw share the reference)
+        seen = {}
+        for d, cs in ceil[mode]:
+            seen.setdefault(tuple(round(c, 9) for c in cs), cs)
+        flat = [c for cs in seen.values() for c in cs]
+        cells = []
+        for v in variants:
+            xs = scores.get((v, mode), [])
+            if not xs:
+                cells.append("–")
+                continue
+            above = sum(s > c for s, c in xs)
+            cells.append(f"{statistics.mean(s for s, _ in xs):.3f} ({above} of {len(xs)})")
+        print(f"| {mode[:3]}. | {statistics.mean(flat):.3f} ({len(flat)}) | " + " | ".join(cells) + " |")
+
+
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
+    if sys.argv[1] == "--pool":
+        pool(sys.argv[2:])
+        return
     for d in sys.argv[1:]:
         report(d)
 
