@@ -22,12 +22,23 @@ MODES = ["interpolation", "extrapolation"]
 ORDER = ["gail", "tpil", "irgail"]
 
 
+def ordered(present):
+    """The variants in `present`, GAIL, TPIL and IR-GAIL first, the ablations after."""
+    return [v for v in ORDER if v in present] + sorted(set(present) - set(ORDER))
+
+
+def ceilings_of(ref, mode):
+    """Each target's ceiling, (R_demo - R_random) / (R_target_expert - R_random)."""
+    r_demo = ref["expert_return"]
+    pairs = zip(ref[f"target_expert_{mode}"], ref[f"random_{mode}"])
+    return [(r_demo - a) / (e - a) for e, a in pairs]
+
+
 def report(d):
     res = json.loads((Path(d) / "results.json").read_text())
     ref = res["reference"]
     r_demo = ref["expert_return"]
-    present = {r["variant"] for r in res["runs"]}
-    variants = [v for v in ORDER if v in present] + sorted(present - set(ORDER))
+    variants = ordered({r["variant"] for r in res["runs"]})
     print(f"## {d}: pooled demonstrations R_demo {r_demo:.0f}")
     print()
     head = " | ".join(f"{v} return (per target)" for v in variants)
@@ -35,11 +46,8 @@ def report(d):
     print("|---|---|---|---|" + "---|" * len(variants))
     for mode in MODES:
         experts = ref[f"target_expert_{mode}"]
-        randoms = ref[f"random_{mode}"]
-        ceilings = []
-        for t, (e, a) in enumerate(zip(experts, randoms)):
-            ceiling = (r_demo - a) / (e - a)
-            ceilings.append(ceiling)
+        ceilings = ceilings_of(ref, mode)
+        for t, (e, ceiling) in enumerate(zip(experts, ceilings)):
             cells = []
             for v in variants:
                 runs = [r for r in res["runs"] if r["mode"] == mode and r["target"] == t and r["variant"] == v]
@@ -55,12 +63,6 @@ def report(d):
     print()
 
 
-def ceilings_of(ref, mode):
-    r_demo = ref["expert_return"]
-    pairs = zip(ref[f"target_expert_{mode}"], ref[f"random_{mode}"])
-    return [(r_demo - a) / (e - a) for e, a in pairs]
-
-
 def pool(args):
     ceil = {m: [] for m in MODES}
     scores = {}  # (variant, mode) -> [(score, ceiling)]
@@ -74,7 +76,7 @@ def pool(args):
         wanted = set(only.split(",")) if only else None
         for mode in MODES:
             cs = ceilings_of(ref, mode)
-            ceil[mode].append((d, cs))
+            ceil[mode].append(cs)
             for r in res["runs"]:
                 if r["mode"] != mode or (wanted and r["variant"] not in wanted):
                     continue
@@ -82,13 +84,13 @@ def pool(args):
     for falls, n, r_demo in sorted(demo_falls):
         print(f"demonstrations: {falls} of {n} under 1000, pooled return {r_demo}")
     print()
-    variants = sorted({v for v, _ in scores}, key=lambda v: (v not in ORDER, ORDER.index(v) if v in ORDER else 0, v))
+    variants = ordered({v for v, _ in scores})
     print("| mode | mean ceiling (targets) | " + " | ".join(f"{v} per target (above ceiling)" for v in variants) + " |")
     print("|---|---|" + "---|" * len(variants))
     for mode in MODES:
         # one ceiling per target per distinct draw (folders of one draw share the reference)
         seen = {}
-        for d, cs in ceil[mode]:
+        for cs in ceil[mode]:
             seen.setdefault(tuple(round(c, 9) for c in cs), cs)
         flat = [c for cs in seen.values() for c in cs]
         cells = []
