@@ -37,7 +37,8 @@ pub enum Protocol {
     /// its training episodes at 200 steps (`ours_ppo`; since 2026-12-22), and its state
     /// reconstruction weight is 10 (`ours_recon`; 5 from 318e1f36, both 2026-12-25). The 40
     /// steps hold on IDPend too (its 10 steps lost the table's extrapolation: docs/results.md,
-    /// "Draw 2 chooses, draw 3 tests"; 20 did not pass on draws 12–16). Elsewhere not
+    /// "Draw 2 chooses, draw 3 tests"; 20 did not pass on draws 12–16, and at weight 10 passed
+    /// on draws 0, 18 and 19 but failed its confirmation on draw 20). Elsewhere not
     /// the pruning of the codes' dead dimensions (`repr.prune_snr`): it makes the means
     /// invariant, but IR-GAIL imitated a little worse with it in all six cells measured at 0.01
     /// (docs/results.md, "Pruning the codes' dead dimensions"; the default at a3d58d0 only).
