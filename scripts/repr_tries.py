@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from invariance_reports import full_reports
+from paired_arms import irgail_runs
 
 
 def tries_of(d, seed):
@@ -44,12 +45,6 @@ def tries_of(d, seed):
     return rec, reps
 
 
-def irgail_returns(d):
-    runs = json.load(open(Path(d) / "results.json"))["runs"]
-    return {(r["mode"], r["target"], r["seed"]): r["return_mean"]
-            for r in runs if r["variant"] == "irgail"}
-
-
 def main(pairs):
     if not pairs:
         sys.exit(__doc__)
@@ -60,7 +55,8 @@ def main(pairs):
     for pair in pairs:
         a_dir, b_dir = pair.split(":")
         a_rep = full_reports(a_dir)
-        a_ret, b_ret = irgail_returns(a_dir), irgail_returns(b_dir)
+        a_ret = {k: r["return_mean"] for k, r in irgail_runs(a_dir).items()}
+        b_ret = {k: r["return_mean"] for k, r in irgail_runs(b_dir).items()}
         missing = set(b_ret) - set(a_ret)
         if missing:
             sys.exit(f"{b_dir}: runs {sorted(missing)} have no pair in {a_dir}")
